@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod ik;
 pub mod inspect;
 mod model;
+mod run;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
 /// IMUs) into joint angles, joint forces and torques, centres of mass and pressure,
@@ -34,6 +35,10 @@ pub enum Command {
     Inspect(inspect::InspectArgs),
     /// Inverse kinematics: fit a model to every frame of a marker recording.
     Ik(ik::IkArgs),
+    /// Process a session folder into joint angles, joint loads, COM/COP, residuals.
+    Run(run::RunArgs),
+    /// Print the resolved plan of a session (no computation).
+    Plan(run::PlanArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -47,5 +52,7 @@ where
         Command::Model(a) => model::run(a).map(|()| ExitCode::SUCCESS),
         Command::Inspect(args) => inspect::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Ik(args) => ik::run(args).map(|()| ExitCode::SUCCESS),
+        Command::Run(args) => run::run(&args),
+        Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
     }
 }

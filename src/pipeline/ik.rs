@@ -72,7 +72,7 @@ fn joint_view(
     }
 }
 
-fn id_columns(t: &mut Table, id: &TrialId, frames: &[i64], times: &[f64]) {
+pub(crate) fn id_columns(t: &mut Table, id: &TrialId, frames: &[i64], times: &[f64]) {
     let n = frames.len();
     t.push("subject", Column::Str(vec![id.subject.clone(); n]))
         .push("trial", Column::Str(vec![id.trial.clone(); n]))

@@ -1,10 +1,34 @@
-//! Stages that turn algorithm results into tables (the runner owns the I/O).
+//! The session pipeline: stages that turn a recording into tables, and the runner
+//! that applies them to a session folder (the runner owns all I/O).
 //!
-//! Tour:
-//! * [`ik`] — inverse-kinematics results → `kinematics` and `marker_fit` tables and
-//!   OpenSim `.mot` coordinates.
+//! Tour, in data-flow order:
+//! * [`session`] — `session.toml` (subject, lab, model, trials, plate assignment);
+//!   [`config`] — pipeline files (`pipelines/*.toml`, stage parameters).
+//! * [`markers`] — model markers found in a recording (direct, renamed, virtual),
+//!   lab → +z-up rotation, zero-phase marker filtering, residual-analysis cut-off.
+//! * [`kinematics`] — calibration (segment lengths, marker layout), IK of a trial,
+//!   optional coordinate filtering, tangent-space derivatives.
+//! * [`contacts`] — plate / GRF series at the marker rate and their bodies.
+//! * [`dynamics`] — RNEA per frame: joint loads, root residual, COM, COP, base of
+//!   support.
+//! * [`ik`], [`loads_tables`] — results as tidy tables (DESIGN.md §6).
+//! * [`trial`] — one trial through every stage, in memory.
+//! * [`runner`] — plan, parallel run, atomic outputs, [`provenance`].
 
+pub mod config;
+pub mod contacts;
+pub mod dynamics;
+pub mod error;
 pub mod ik;
+pub mod kinematics;
+pub mod loads_tables;
+pub mod markers;
+pub mod provenance;
+pub mod runner;
+pub mod session;
+pub mod trial;
+
+pub use error::{PipelineError, Stage};
 
 /// Identification columns that start every table.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -1,0 +1,249 @@
+//! Pipeline files (`pipelines/*.toml`): the stage parameters of a session run.
+//!
+//! The shipped pipelines are compiled in (so an installed binary has them); a session
+//! may also name its own file. Every key is checked (`deny_unknown_fields`) and every
+//! value validated before any frame is solved.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::error::PipelineError;
+
+/// The pipelines shipped in `pipelines/`, by name.
+pub const BUILTIN_PIPELINES: &[(&str, &str)] = &[
+    ("sts", include_str!("../../pipelines/sts.toml")),
+    ("gait", include_str!("../../pipelines/gait.toml")),
+];
+
+/// A marker or force cut-off: a frequency (Hz, 0 = off) or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CutoffSetting {
+    /// Given frequency (Hz).
+    Hz(f64),
+    /// `"auto"`: Winter's residual analysis.
+    Word(AutoWord),
+}
+
+/// The word `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AutoWord {
+    /// Choose by residual analysis.
+    Auto,
+}
+
+/// Where the kinematic low-pass filter is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FilterTarget {
+    /// Marker coordinates before IK.
+    Markers,
+    /// Joint coordinates after IK.
+    Coordinates,
+}
+
+/// Source of the marker calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CalibrationFrom {
+    /// The session's static trial.
+    Static,
+    /// Each trial's own motion.
+    Motion,
+    /// The model's marker layout.
+    None,
+}
+
+/// `[markers]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerStage {
+    /// Low-pass cut-off (Hz, 0 = off, or `"auto"`).
+    pub cutoff_hz: CutoffSetting,
+    /// Where the low-pass is applied.
+    #[serde(default = "default_filter")]
+    pub filter: FilterTarget,
+}
+
+fn default_filter() -> FilterTarget {
+    FilterTarget::Markers
+}
+
+/// `[calibration]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationStage {
+    /// Marker positions source.
+    pub markers: CalibrationFrom,
+    /// Keep segment orientations from the model's marker layout.
+    #[serde(default)]
+    pub anchor: bool,
+    /// Mean segment lengths from measured joint centres.
+    #[serde(default)]
+    pub segment_lengths: bool,
+}
+
+/// `[ik]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IkStage {
+    /// Maximum Levenberg–Marquardt iterations per frame.
+    #[serde(default = "default_iterations")]
+    pub max_iterations: usize,
+    /// RMS marker error above which a frame is failed (m).
+    #[serde(default = "default_max_rms")]
+    pub max_rms_error_m: f64,
+    /// Per-marker weights (default 1).
+    #[serde(default)]
+    pub weights: BTreeMap<String, f64>,
+}
+
+fn default_iterations() -> usize {
+    30
+}
+fn default_max_rms() -> f64 {
+    0.05
+}
+
+/// `[forces]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceStage {
+    /// Low-pass cut-off of plate forces and moments (Hz, 0 = off, `"auto"` = the
+    /// markers' cut-off).
+    pub cutoff_hz: CutoffSetting,
+    /// Vertical force below which a plate is unloaded (N).
+    pub cop_threshold_n: f64,
+}
+
+/// `[residuals]`: OpenSim checklist thresholds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResidualStage {
+    /// Peak residual force considered acceptable (N).
+    pub max_force_n: f64,
+    /// Peak residual moment considered acceptable (N·m).
+    pub max_moment_nm: f64,
+}
+
+/// A whole pipeline file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineConfig {
+    /// Pipeline name.
+    pub name: String,
+    /// Format version (1).
+    pub version: u32,
+    /// Marker filtering.
+    pub markers: MarkerStage,
+    /// Calibration.
+    pub calibration: CalibrationStage,
+    /// Inverse kinematics.
+    pub ik: IkStage,
+    /// Force plates.
+    pub forces: ForceStage,
+    /// Residual thresholds.
+    pub residuals: ResidualStage,
+}
+
+/// A resolved pipeline: its configuration, where it came from and the hash of its
+/// text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedPipeline {
+    /// Parsed configuration.
+    pub config: PipelineConfig,
+    /// `builtin:sts` or the file path.
+    pub source: String,
+    /// SHA-256 of the file text (hex).
+    pub sha256: String,
+}
+
+impl PipelineConfig {
+    /// Parse and validate pipeline text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, PipelineError> {
+        let c: PipelineConfig =
+            toml::from_str(text).map_err(|e| PipelineError::config(origin, e.to_string()))?;
+        c.validate(origin)?;
+        Ok(c)
+    }
+
+    fn validate(&self, origin: &str) -> Result<(), PipelineError> {
+        let bad = |m: String| Err(PipelineError::config(origin, m));
+        if self.version != 1 {
+            return bad(format!(
+                "version {} is not supported (this biodyn reads version 1)",
+                self.version
+            ));
+        }
+        for (what, c) in [
+            ("markers.cutoff_hz", self.markers.cutoff_hz),
+            ("forces.cutoff_hz", self.forces.cutoff_hz),
+        ] {
+            if let CutoffSetting::Hz(f) = c
+                && !(f.is_finite() && f >= 0.0)
+            {
+                return bad(format!("{what} = {f}: give a frequency ≥ 0 Hz or \"auto\""));
+            }
+        }
+        if !(self.forces.cop_threshold_n.is_finite() && self.forces.cop_threshold_n > 0.0) {
+            return bad(format!(
+                "forces.cop_threshold_n = {} N: must be > 0",
+                self.forces.cop_threshold_n
+            ));
+        }
+        if self.ik.max_iterations == 0 {
+            return bad("ik.max_iterations must be ≥ 1".into());
+        }
+        if !(self.ik.max_rms_error_m > 0.0) {
+            return bad(format!(
+                "ik.max_rms_error_m = {} m: must be > 0",
+                self.ik.max_rms_error_m
+            ));
+        }
+        for (m, w) in &self.ik.weights {
+            if !(w.is_finite() && *w >= 0.0) {
+                return bad(format!("ik.weights.{m} = {w}: weights must be finite and ≥ 0"));
+            }
+        }
+        if !(self.residuals.max_force_n > 0.0 && self.residuals.max_moment_nm > 0.0) {
+            return bad("residuals thresholds must be > 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// Resolve a session's `pipeline = …`: a built-in name (`sts`, `gait`) or a `.toml`
+/// path relative to `base`.
+pub fn resolve_pipeline(spec: &str, base: &Path) -> Result<ResolvedPipeline, PipelineError> {
+    if let Some((name, text)) = BUILTIN_PIPELINES.iter().find(|(n, _)| *n == spec) {
+        let source = format!("builtin:{name}");
+        return Ok(ResolvedPipeline {
+            config: PipelineConfig::parse(text, &source)?,
+            source,
+            sha256: super::provenance::sha256_hex(text.as_bytes()),
+        });
+    }
+    let path = base.join(spec);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        PipelineError::config(
+            path.display(),
+            format!(
+                "pipeline '{spec}' is neither built in ({}) nor a readable file: {e}",
+                BUILTIN_PIPELINES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })?;
+    let source = path.display().to_string();
+    Ok(ResolvedPipeline {
+        config: PipelineConfig::parse(&text, &source)?,
+        source,
+        sha256: super::provenance::sha256_hex(text.as_bytes()),
+    })
+}

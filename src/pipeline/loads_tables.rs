@@ -1,0 +1,192 @@
+//! Dynamics results as tidy tables: `joint_loads`, `com`, `cop`, `residuals`
+//! (DESIGN.md §6), and OpenSim `.sto` columns of the joint moments.
+
+use super::TrialId;
+use super::dynamics::TrialDynamics;
+use super::ik::id_columns;
+use crate::model::Model;
+use crate::table::{Column, Table};
+
+/// `joint_loads`: one row per frame × joint × axes (`lab`, `parent`, `child`), the
+/// parent-on-child wrench about the joint centre (N, N·m). The root joint's rows are
+/// the world on the root, i.e. the residual.
+pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -> Table {
+    let nb = model.nbodies();
+    let rows = d.n_frames * nb * 3;
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut joints, mut bodies, mut axes) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    let mut c: [Vec<f64>; 6] = Default::default();
+    for k in 0..d.n_frames {
+        for (i, b) in model.bodies().iter().enumerate() {
+            for (name, w) in [
+                ("lab", &d.joint_lab),
+                ("parent", &d.joint_parent),
+                ("child", &d.joint_child),
+            ] {
+                let (f, n) = w[k * nb + i];
+                frames.push(k as i64);
+                times.push(time[k]);
+                joints.push(b.joint.name.clone());
+                bodies.push(b.name.clone());
+                axes.push(name.to_string());
+                for a in 0..3 {
+                    c[a].push(f[a]);
+                    c[3 + a].push(n[a]);
+                }
+            }
+        }
+    }
+    let mut t = Table::new("joint_loads");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("joint", Column::Str(joints))
+        .push("child", Column::Str(bodies))
+        .push("expressed_in", Column::Str(axes));
+    for (name, col) in ["fx", "fy", "fz", "mx", "my", "mz"].iter().zip(c) {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `com`: whole-body (`body = whole`) and segment centres of mass with velocity and
+/// acceleration (lab, m, m/s, m/s²).
+pub fn com_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -> Table {
+    let nb = model.nbodies();
+    let (mut frames, mut times, mut names) = (vec![], vec![], vec![]);
+    let mut c: [Vec<f64>; 9] = Default::default();
+    let mut push = |k: usize, name: &str, x: &[nalgebra::Vector3<f64>; 3]| {
+        frames.push(k as i64);
+        times.push(time[k]);
+        names.push(name.to_string());
+        for (j, v) in x.iter().enumerate() {
+            for a in 0..3 {
+                c[3 * j + a].push(v[a]);
+            }
+        }
+    };
+    for k in 0..d.n_frames {
+        push(k, "whole", &d.com[k]);
+        for (i, b) in model.bodies().iter().enumerate() {
+            push(k, &b.name, &d.body_com[k * nb + i]);
+        }
+    }
+    let mut t = Table::new("com");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("body", Column::Str(names));
+    for (name, col) in ["x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
+        .iter()
+        .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `cop`: per plate, `global` (all loaded plates, seed 001 eq. 3) and `feet` (floor
+/// plates only, with `bos_distance` = signed distance to the base-of-support edge,
+/// > 0 inside). m, N, N·m; NaN when unloaded.
+pub fn cop_table(id: &TrialId, plate_names: &[String], d: &TrialDynamics, time: &[f64]) -> Table {
+    let n = d.n_frames;
+    let (mut frames, mut times, mut names) = (vec![], vec![], vec![]);
+    let mut c: [Vec<f64>; 6] = Default::default();
+    let nan = f64::NAN;
+    for k in 0..n {
+        let mut push = |name: &str, p: nalgebra::Vector3<f64>, fz: f64, free: f64, bos: f64| {
+            frames.push(k as i64);
+            times.push(time[k]);
+            names.push(name.to_string());
+            for (j, v) in [p.x, p.y, p.z, fz, free, bos].into_iter().enumerate() {
+                c[j].push(v);
+            }
+        };
+        for (p, name) in plate_names.iter().enumerate() {
+            let (x, fz, free) = d.cop[p * n + k];
+            push(name, x, fz, free, nan);
+        }
+        let (g, fz) = d.global_cop[k];
+        push("global", g, fz, nan, nan);
+        let (f, bos) = d.feet_cop[k];
+        push("feet", f, nan, nan, bos);
+    }
+    let mut t = Table::new("cop");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("plate", Column::Str(names));
+    for (name, col) in ["x", "y", "z", "fz", "free_moment", "bos_distance"]
+        .iter()
+        .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `residuals`: the root residual wrench (lab axes, about the root joint centre) in
+/// N and N·m, its magnitudes, and normalised as %BW and %BW·height.
+pub fn residuals_table(id: &TrialId, d: &TrialDynamics, time: &[f64]) -> Table {
+    let n = d.n_frames;
+    let frames: Vec<i64> = (0..n as i64).collect();
+    let bw = d.body_weight_n;
+    let bwh = bw * d.height_m;
+    let mut c: [Vec<f64>; 14] = Default::default();
+    for (f, m) in &d.residual {
+        for a in 0..3 {
+            c[a].push(f[a]);
+            c[3 + a].push(m[a]);
+            c[8 + a].push(100.0 * f[a] / bw);
+            c[11 + a].push(100.0 * m[a] / bwh);
+        }
+        c[6].push(f.norm());
+        c[7].push(m.norm());
+    }
+    let mut t = Table::new("residuals");
+    id_columns(&mut t, id, &frames, &time[..n]);
+    let names = [
+        "fx",
+        "fy",
+        "fz",
+        "mx",
+        "my",
+        "mz",
+        "f_norm",
+        "m_norm",
+        "fx_pct_bw",
+        "fy_pct_bw",
+        "fz_pct_bw",
+        "mx_pct_bwh",
+        "my_pct_bwh",
+        "mz_pct_bwh",
+    ];
+    for (name, col) in names.iter().zip(c) {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// OpenSim `.sto` columns of the joint loads in parent axes: `<joint>_force_[xyz]`
+/// (N) and `<joint>_moment_[xyz]` (N·m), one row per frame.
+pub fn loads_sto_columns(model: &Model, d: &TrialDynamics) -> (Vec<String>, Vec<Vec<f64>>) {
+    let nb = model.nbodies();
+    let mut labels = Vec::new();
+    for b in model.bodies() {
+        for kind in ["force", "moment"] {
+            for ax in ["x", "y", "z"] {
+                labels.push(format!("{}_{kind}_{ax}", b.joint.name));
+            }
+        }
+    }
+    let rows = (0..d.n_frames)
+        .map(|k| {
+            let mut row = Vec::with_capacity(labels.len());
+            for i in 0..nb {
+                let (f, m) = d.joint_parent[k * nb + i];
+                row.extend(f.iter());
+                row.extend(m.iter());
+            }
+            row
+        })
+        .collect();
+    (labels, rows)
+}

@@ -1,0 +1,430 @@
+//! One trial through every stage, in memory: ingest → calibrate → IK → derivatives →
+//! contacts → dynamics → tables. No file is written here (the runner owns output).
+
+use std::collections::BTreeMap;
+
+use nalgebra::Matrix3;
+
+use super::TrialId;
+use super::config::{CalibrationFrom, CutoffSetting, FilterTarget, PipelineConfig};
+use super::contacts::{
+    Assignment, PlateSeries, assign_auto, filter_plates, plates_from_grf, plates_from_trial,
+};
+use super::dynamics::{DynamicsOptions, TrialDynamics, inverse_dynamics};
+use super::error::{PipelineError, Stage};
+use super::ik::{kinematics_table, marker_fit_table, mot_columns};
+use super::kinematics::{
+    CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives,
+    filter_coordinates, marker_weights, solve,
+};
+use super::loads_tables::{
+    com_table, cop_table, joint_loads_table, loads_sto_columns, residuals_table,
+};
+use super::markers::{MarkerTargets, filter_targets, marker_targets, residual_cutoff};
+use super::provenance::StageTimes;
+use crate::io::Trial;
+use crate::kinematics::IkSettings;
+use crate::model::Model;
+use crate::table::Table;
+
+/// Everything a trial needs besides its recording.
+#[derive(Debug, Clone)]
+pub struct TrialInputs<'a> {
+    /// Table identification.
+    pub id: TrialId,
+    /// Recording path (for messages).
+    pub file: String,
+    /// The subject's model (segment lengths from a static trial already applied).
+    pub model: &'a Model,
+    /// Static-trial targets, when the pipeline calibrates from a static trial.
+    pub static_targets: Option<&'a MarkerTargets>,
+    /// Pipeline parameters.
+    pub pipeline: &'a PipelineConfig,
+    /// File label → model marker.
+    pub rename: &'a BTreeMap<String, String>,
+    /// IK weights (pipeline's merged with the session's).
+    pub weights: &'a BTreeMap<String, f64>,
+    /// Lab → +z-up rotation.
+    pub lab_to_zup: Matrix3<f64>,
+    /// Plate number (0-based) → body name / `auto` / `none`.
+    pub plate_bodies: &'a BTreeMap<usize, String>,
+    /// Subject height for normalisation (m).
+    pub height_m: f64,
+}
+
+/// The loads of a trial, when they do not come from its own file.
+#[derive(Debug, Clone)]
+pub enum ExternalLoads<'a> {
+    /// The C3D force plates of the recording.
+    Plates,
+    /// An OpenSim GRF table (column sets and time).
+    Grf(&'a [crate::io::mot::GrfSet], &'a [f64]),
+}
+
+/// A processed trial: its tables and summary, ready to write.
+#[derive(Debug, Clone)]
+pub struct TrialResult {
+    /// Tables by name.
+    pub tables: Vec<Table>,
+    /// OpenSim files `(file name, title, labels, rows, in_degrees)`.
+    pub opensim: Vec<(String, String, Vec<String>, Vec<Vec<f64>>, bool)>,
+    /// Frame times (s).
+    pub time: Vec<f64>,
+    /// Summary record (fit quality, residual peaks, assignment, parameters).
+    pub summary: serde_json::Value,
+    /// Frames IK could not solve.
+    pub failed_frames: Vec<usize>,
+    /// Notes for the user.
+    pub notes: Vec<String>,
+    /// Wall time per stage.
+    pub times: StageTimes,
+}
+
+/// Process one recording (already read) through every stage.
+pub fn process_trial(
+    inp: &TrialInputs,
+    trial: &Trial,
+    loads: ExternalLoads,
+    mut times: StageTimes,
+) -> Result<TrialResult, PipelineError> {
+    let file = inp.file.as_str();
+    let cfg = inp.pipeline;
+    let mut notes = Vec::new();
+    let mut targets = marker_targets(inp.model, trial, file, inp.rename, &inp.lab_to_zup)?;
+    let fs = targets.rate_hz;
+    if !targets.missing.is_empty() {
+        notes.push(format!("model markers not in the file: {}", targets.missing.join(" ")));
+    }
+    // Cut-offs.
+    let (marker_cutoff, rule) = match cfg.markers.cutoff_hz {
+        CutoffSetting::Hz(f) => (f, "given".to_string()),
+        CutoffSetting::Word(_) => {
+            let (fc, used) = residual_cutoff(&targets);
+            (fc, format!("residual analysis (Winter), median over {used} coordinates"))
+        }
+    };
+    let force_cutoff = match cfg.forces.cutoff_hz {
+        CutoffSetting::Hz(f) => f,
+        CutoffSetting::Word(_) => marker_cutoff,
+    };
+    // Calibration (marker layout) — segment lengths were set on the static trial, or
+    // are set here from the motion.
+    let calibrated = times.time(Stage::Calibrate, || {
+        let static_aligned = inp.static_targets.map(|s| align_static(s, &targets));
+        let markers = match (cfg.calibration.markers, &static_aligned) {
+            (CalibrationFrom::Static, Some(s)) => MarkerCalibrationSource::Static(s),
+            (CalibrationFrom::Static, None) => MarkerCalibrationSource::None,
+            (CalibrationFrom::Motion, _) => MarkerCalibrationSource::Motion,
+            (CalibrationFrom::None, _) => MarkerCalibrationSource::None,
+        };
+        let opts = CalibrationOptions {
+            markers,
+            anchor: cfg.calibration.anchor,
+            segment_lengths: cfg.calibration.segment_lengths && inp.static_targets.is_none(),
+        };
+        calibrate(inp.model, &targets, &opts, file)
+    })?;
+    notes.extend(calibrated.log.iter().cloned());
+    let model = &calibrated.model;
+    // Markers and IK.
+    let t0 = std::time::Instant::now();
+    let marker_filter = if cfg.markers.filter == FilterTarget::Markers {
+        filter_targets(&mut targets, marker_cutoff, file)?
+    } else {
+        super::markers::FilterOutcome {
+            cutoff_hz: 0.0,
+            dropped_samples: 0,
+        }
+    };
+    if marker_filter.dropped_samples > 0 {
+        notes.push(format!(
+            "{} marker samples lay in runs between gaps too short to filter and were dropped",
+            marker_filter.dropped_samples
+        ));
+    }
+    let weights = marker_weights(&targets, inp.weights, file)?;
+    let settings = IkSettings {
+        max_iterations: cfg.ik.max_iterations,
+        max_rms_error: cfg.ik.max_rms_error_m,
+        ..IkSettings::default()
+    };
+    let mut solved = solve(model, &targets, &weights, settings, file)?;
+    times.add(Stage::Ik, t0.elapsed().as_secs_f64());
+    let failed: Vec<usize> = (0..solved.valid.len())
+        .filter(|&k| !solved.valid[k])
+        .collect();
+    if failed.len() == solved.valid.len() {
+        return Err(PipelineError::trial(
+            file,
+            Stage::Ik,
+            format!(
+                "no frame could be solved (first: {:?})",
+                solved.trajectory.reports.first().map(|r| r.status)
+            ),
+        ));
+    }
+    // Derivatives.
+    let (v, a) = times.time(Stage::Derivatives, || -> Result<_, PipelineError> {
+        if cfg.markers.filter == FilterTarget::Coordinates {
+            filter_coordinates(
+                model,
+                &mut solved.trajectory.q,
+                &solved.valid,
+                marker_cutoff,
+                fs,
+                file,
+            )?;
+        }
+        Ok(derivatives(model, &solved.trajectory.q, &solved.valid, fs))
+    })?;
+    let n = targets.n_frames;
+    let t_first = trial.first_frame.saturating_sub(1) as f64 / fs;
+    let time: Vec<f64> = (0..n).map(|k| t_first + k as f64 / fs).collect();
+    // Contacts.
+    let (plates, assignments) = times.time(
+        Stage::Contacts,
+        || -> Result<(Vec<PlateSeries>, Vec<Assignment>), PipelineError> {
+            let mut plates = match loads {
+                ExternalLoads::Plates => plates_from_trial(trial, &inp.lab_to_zup, file)?,
+                ExternalLoads::Grf(sets, t) => {
+                    plates_from_grf(sets, t, n, t_first, fs, &inp.lab_to_zup)
+                }
+            };
+            for p in inp.plate_bodies.keys() {
+                if *p >= plates.len() {
+                    return Err(PipelineError::trial(
+                        file,
+                        Stage::Contacts,
+                        format!(
+                            "session assigns plate {} but the recording has {} plate(s)",
+                            p + 1,
+                            plates.len()
+                        ),
+                    ));
+                }
+            }
+            filter_plates(&mut plates, force_cutoff, fs, file)?;
+            let thr = cfg.forces.cop_threshold_n;
+            let mut asg = Vec::with_capacity(plates.len());
+            for p in 0..plates.len() {
+                let spec = inp.plate_bodies.get(&p).map(String::as_str).unwrap_or("auto");
+                asg.push(match spec {
+                    "none" => Assignment {
+                        plate: p,
+                        body: None,
+                        how: "given",
+                        evidence: vec![],
+                    },
+                    "auto" => assign_auto(
+                        model,
+                        &solved.trajectory.q,
+                        &solved.valid,
+                        &plates,
+                        p,
+                        thr,
+                        file,
+                    )?,
+                    name => Assignment {
+                        plate: p,
+                        body: Some(model.body_index(name).ok_or_else(|| {
+                            PipelineError::trial(
+                                file,
+                                Stage::Contacts,
+                                format!("plate {}: model has no body '{name}'", p + 1),
+                            )
+                        })?),
+                        how: "given",
+                        evidence: vec![],
+                    },
+                });
+            }
+            Ok((plates, asg))
+        },
+    )?;
+    // Dynamics.
+    let dynamics = times.time(Stage::Dynamics, || {
+        inverse_dynamics(
+            model,
+            &solved.trajectory.q,
+            &v,
+            &a,
+            &plates,
+            &assignments,
+            &DynamicsOptions {
+                cop_threshold_n: cfg.forces.cop_threshold_n,
+                height_m: inp.height_m,
+            },
+        )
+    });
+    // Tables (in memory).
+    let t0 = std::time::Instant::now();
+    let id = &inp.id;
+    let traj = &solved.trajectory;
+    let plate_names: Vec<String> = plates.iter().map(|p| p.name.clone()).collect();
+    let tables = vec![
+        kinematics_table(model, id, traj, &v, &a, &time),
+        marker_fit_table(model, id, traj, &targets.names, &time),
+        joint_loads_table(model, id, &dynamics, &time),
+        com_table(model, id, &dynamics, &time),
+        cop_table(id, &plate_names, &dynamics, &time),
+        residuals_table(id, &dynamics, &time),
+    ];
+    let (ik_labels, ik_rows) = mot_columns(model, traj);
+    let (sto_labels, sto_rows) = loads_sto_columns(model, &dynamics);
+    let opensim = vec![
+        (
+            format!("{}_ik.mot", id.trial),
+            format!("{} (biodyn run, model {})", id.trial, model.name()),
+            ik_labels,
+            ik_rows,
+            true,
+        ),
+        (
+            format!("{}_loads.sto", id.trial),
+            format!(
+                "{} joint loads, parent axes (biodyn run, model {})",
+                id.trial,
+                model.name()
+            ),
+            sto_labels,
+            sto_rows,
+            false,
+        ),
+    ];
+    let summary = summarise(
+        model,
+        &targets,
+        traj,
+        &dynamics,
+        &assignments,
+        &plates,
+        cfg,
+        SummaryParams {
+            marker_cutoff: marker_filter.cutoff_hz.max(if cfg.markers.filter == FilterTarget::Coordinates { marker_cutoff } else { 0.0 }),
+            rule: &rule,
+            force_cutoff,
+            calibration: &calibrated.record,
+            solve_seconds: solved.seconds,
+        },
+    );
+    times.add(Stage::Tables, t0.elapsed().as_secs_f64());
+    Ok(TrialResult {
+        tables,
+        opensim,
+        time,
+        summary,
+        failed_frames: failed,
+        notes,
+        times,
+    })
+}
+
+struct SummaryParams<'a> {
+    marker_cutoff: f64,
+    rule: &'a str,
+    force_cutoff: f64,
+    calibration: &'a serde_json::Value,
+    solve_seconds: f64,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    model: &Model,
+    targets: &MarkerTargets,
+    traj: &crate::kinematics::IkTrajectory,
+    d: &TrialDynamics,
+    assignments: &[Assignment],
+    plates: &[PlateSeries],
+    cfg: &PipelineConfig,
+    p: SummaryParams,
+) -> serde_json::Value {
+    let q = traj.quality();
+    let finite = |v: &[f64]| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let peak = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
+    let rms = finite(&q.rms_per_frame);
+    let mx = finite(&q.max_per_frame);
+    let gre = finite(&q.global_relative_error_pct);
+    let mut seg: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for (name, e) in targets.names.iter().zip(&q.mean_per_marker) {
+        if e.is_finite() {
+            let f = model.frame_index(name).expect("model frame");
+            let body = model.bodies()[model.frames()[f].body].name.clone();
+            let entry = seg.entry(body).or_insert((0.0, 0));
+            entry.0 += e;
+            entry.1 += 1;
+        }
+    }
+    let per_segment: serde_json::Map<String, serde_json::Value> = seg
+        .iter()
+        .map(|(b, (s, c))| (b.clone(), serde_json::json!(s / *c as f64)))
+        .collect();
+    let fres: Vec<f64> = finite(&d.residual.iter().map(|r| r.0.norm()).collect::<Vec<_>>());
+    let mres: Vec<f64> = finite(&d.residual.iter().map(|r| r.1.norm()).collect::<Vec<_>>());
+    let (pf, pm) = (peak(&fres), peak(&mres));
+    let verdict = |x: f64, lim: f64| {
+        if !x.is_finite() {
+            "n/a"
+        } else if x <= lim {
+            "ok"
+        } else {
+            "above threshold"
+        }
+    };
+    let plates_json: Vec<serde_json::Value> = assignments
+        .iter()
+        .map(|a| {
+            serde_json::json!({
+                "plate": a.plate + 1,
+                "name": plates[a.plate].name,
+                "body": a.body.map(|b| model.bodies()[b].name.clone()),
+                "how": a.how,
+                "evidence": a.evidence,
+                "peak_fz_n": plates[a.plate].force.iter().map(|f| f.z).fold(f64::NAN, f64::max),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "model": model.name(),
+        "frames": traj.reports.len(),
+        "rate_hz": targets.rate_hz,
+        "markers_used": targets.names,
+        "markers_virtual": targets.virtual_names,
+        "markers_missing_from_file": targets.missing,
+        "marker_cutoff_hz": p.marker_cutoff,
+        "marker_cutoff_rule": p.rule,
+        "filter_applied_to": cfg.markers.filter,
+        "force_cutoff_hz": p.force_cutoff,
+        "calibration": p.calibration,
+        "failed_frames": q.failed_frames,
+        "fit": {
+            "mean_abs_error_per_direction_m": q.mean_abs_per_direction,
+            "rms_error_m": {"mean": mean(&rms), "max": peak(&rms)},
+            "max_marker_error_m": {"mean": mean(&mx), "max": peak(&mx)},
+            "global_relative_error_pct": {"mean": mean(&gre), "max": peak(&gre)},
+            "mean_error_per_segment_m": per_segment,
+            "opensim_rms_below_2cm": peak(&rms) < 0.02,
+            "opensim_max_below_4cm": peak(&mx) < 0.04,
+        },
+        "plates": plates_json,
+        "residual": {
+            "peak_force_n": pf,
+            "peak_moment_nm": pm,
+            "rms_force_n": (fres.iter().map(|x| x * x).sum::<f64>() / fres.len().max(1) as f64).sqrt(),
+            "rms_moment_nm": (mres.iter().map(|x| x * x).sum::<f64>() / mres.len().max(1) as f64).sqrt(),
+            "peak_force_pct_bw": 100.0 * pf / d.body_weight_n,
+            "peak_moment_pct_bw_height": 100.0 * pm / (d.body_weight_n * d.height_m),
+            "force_check": verdict(pf, cfg.residuals.max_force_n),
+            "moment_check": verdict(pm, cfg.residuals.max_moment_nm),
+            "thresholds": {"max_force_n": cfg.residuals.max_force_n, "max_moment_nm": cfg.residuals.max_moment_nm},
+        },
+        "ik_seconds": p.solve_seconds,
+        "ik_frames_per_second": traj.reports.len() as f64 / p.solve_seconds,
+    })
+}
