@@ -4,19 +4,20 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use nalgebra::Vector3;
+use std::collections::BTreeMap;
+
+use nalgebra::Matrix3;
 
 use super::model::SubjectArgs;
 use crate::io::read_trial;
-use crate::kinematics::{
-    IkSettings, IkSolver, TrackSettings, calibrate_markers, calibrate_segment_lengths, mean_frame,
-    tangent_derivatives, track,
-};
+use crate::kinematics::IkSettings;
 use crate::model::file::load_model;
-use crate::model::{Data, FrameKind};
 use crate::pipeline::TrialId;
 use crate::pipeline::ik::{kinematics_table, marker_fit_table, mot_columns};
-use crate::signal::{Butterworth, ButterworthSpec, FilterWorkspace, ShortRunPolicy};
+use crate::pipeline::kinematics::{
+    CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives, solve,
+};
+use crate::pipeline::markers::{filter_targets, marker_targets, residual_cutoff};
 use crate::table::write_mot;
 
 /// Fit a multibody model to every frame of a marker recording (C3D, TRC or marker
@@ -70,259 +71,86 @@ pub struct IkArgs {
 
 pub fn run(args: IkArgs) -> Result<()> {
     let model = load_model(&args.model, &args.subject.subject())?;
-    let trial = read_trial(&args.markers)
-        .with_context(|| format!("reading markers from {}", args.markers.display()))?;
-    let fs = trial.point_rate_hz;
-    if !(fs.is_finite() && fs > 0.0) {
-        bail!(
-            "{}: marker rate {fs} Hz is not usable",
-            args.markers.display()
-        );
-    }
-    // Model markers and joint-centre points present in the file, then virtual markers
-    // (computed from file markers) for the points the file lacks.
-    let wanted: Vec<String> = model
-        .frames()
-        .iter()
-        .filter(|f| matches!(f.kind, FrameKind::Marker | FrameKind::Point))
-        .map(|f| f.name.clone())
-        .collect();
-    let col = |name: &str| trial.markers.labels.iter().position(|l| l == name);
-    let mut used = Vec::new();
-    let mut sources: Vec<Source> = Vec::new();
-    let mut missing = Vec::new();
-    for name in &wanted {
-        if let Some(c) = col(name) {
-            used.push(name.clone());
-            sources.push(Source::File(c));
-        } else if let Some(v) = model.virtual_markers().iter().position(|v| &v.name == name) {
-            let inputs: Option<Vec<usize>> = model.virtual_markers()[v]
-                .inputs()
-                .iter()
-                .map(|n| col(n))
-                .collect();
-            match inputs {
-                Some(cols) => {
-                    used.push(name.clone());
-                    sources.push(Source::Virtual(v, cols));
-                }
-                None => missing.push(name.clone()),
-            }
-        } else if model.frames()[model.frame_index(name).expect("model frame")].kind
-            == FrameKind::Marker
-        {
-            missing.push(name.clone());
-        }
-    }
-    if used.len() < 3 {
-        bail!(
-            "{}: only {} of the model's markers are in the file (need ≥ 3); model markers: {}; file labels: {}",
-            args.markers.display(),
-            used.len(),
-            wanted.join(" "),
-            trial.markers.labels.join(" ")
-        );
-    }
-    if !missing.is_empty() {
+    let file = args.markers.display().to_string();
+    let trial =
+        read_trial(&args.markers).with_context(|| format!("reading markers from {file}"))?;
+    let none = BTreeMap::new();
+    let identity = Matrix3::identity();
+    let mut targets = marker_targets(&model, &trial, &file, &none, &identity)?;
+    let fs = targets.rate_hz;
+    if !targets.missing.is_empty() {
         eprintln!(
-            "note: model markers not in {}: {}",
-            args.markers.display(),
-            missing.join(" ")
+            "note: model markers not in {file}: {}",
+            targets.missing.join(" ")
         );
     }
-    let virtual_used: Vec<&str> = used
-        .iter()
-        .zip(&sources)
-        .filter(|(_, s)| matches!(s, Source::Virtual(..)))
-        .map(|(u, _)| u.as_str())
-        .collect();
-    if !virtual_used.is_empty() {
+    if !targets.virtual_names.is_empty() {
         eprintln!(
             "note: computed from the markers (virtual): {}",
-            virtual_used.join(" ")
+            targets.virtual_names.join(" ")
         );
     }
-    let n = trial.markers.n_frames;
-    let m = used.len();
-    let mut targets = vec![Vector3::repeat(f64::NAN); n * m];
-    let mut inputs = Vec::new();
-    for k in 0..n {
-        for (i, src) in sources.iter().enumerate() {
-            targets[k * m + i] = match src {
-                Source::File(c) => trial
-                    .markers
-                    .get(k, *c)
-                    .unwrap_or(Vector3::repeat(f64::NAN)),
-                Source::Virtual(v, cols) => {
-                    inputs.clear();
-                    inputs.extend(cols.iter().map(|c| {
-                        trial
-                            .markers
-                            .get(k, *c)
-                            .unwrap_or(Vector3::repeat(f64::NAN))
-                    }));
-                    model.virtual_markers()[*v].compute(&inputs)
-                }
-            };
-        }
-    }
+    let n = targets.n_frames;
+    let m = targets.n_markers();
     let cutoff = match args.cutoff {
         Cutoff::Hz(f) => f,
         Cutoff::Auto => {
-            let (fc, per) = residual_cutoff(&targets, m, fs);
+            let (fc, per) = residual_cutoff(&targets);
             eprintln!(
                 "residual analysis (Winter): median cut-off {fc:.2} Hz over {per} marker coordinates"
             );
             fc
         }
     };
-    let mut cutoff = cutoff;
-    if cutoff > 0.0 && n <= 3 * 9 {
+    let filtered = filter_targets(&mut targets, cutoff, &file)?;
+    if cutoff > 0.0 && filtered.cutoff_hz == 0.0 {
         eprintln!(
             "note: {n} frames are too few to low-pass filter (zero-phase padding needs more); markers used unfiltered"
         );
-        cutoff = 0.0;
     }
-    let mut dropped_samples = 0usize;
-    if cutoff > 0.0 {
-        let f = Butterworth::new(ButterworthSpec::lowpass(2, cutoff).zero_phase_3db(), fs)
-            .with_context(|| format!("{}: marker filter", args.markers.display()))?;
-        let mut ws = FilterWorkspace::with_capacity(&f, n);
-        let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
-        for i in 0..m {
-            for a in 0..3 {
-                for k in 0..n {
-                    x[k] = targets[k * m + i][a];
-                }
-                // Runs too short to filter are dropped (NaN) rather than kept raw.
-                let rep = f
-                    .filtfilt_gaps_into(&x, &mut y, &mut ws, ShortRunPolicy::SetNan)
-                    .with_context(|| {
-                        format!("{}: filtering marker {}", args.markers.display(), used[i])
-                    })?;
-                dropped_samples += rep.short_samples;
-                for k in 0..n {
-                    targets[k * m + i][a] = y[k];
-                }
-            }
-        }
-    }
-    if dropped_samples > 0 {
+    let cutoff = filtered.cutoff_hz;
+    if filtered.dropped_samples > 0 {
         eprintln!(
-            "note: {dropped_samples} marker samples lay in runs between gaps too short to filter and were dropped (NaN)"
+            "note: {} marker samples lay in runs between gaps too short to filter and were dropped (NaN)",
+            filtered.dropped_samples
         );
     }
-    let refs: Vec<&str> = used.iter().map(String::as_str).collect();
-    let mut calibration = serde_json::Value::Null;
-    let mut segment_changes = serde_json::Value::Null;
-    let model = if args.segment_lengths {
-        let (calibrated, changes) = calibrate_segment_lengths(&model, &refs, &targets);
-        if changes.is_empty() {
-            bail!(
-                "{}: --segment-lengths needs measured joint centres (e.g. RHJC, RKJC, RAJC for sts13pig), none found",
-                args.markers.display()
-            );
+    let static_targets = match &args.static_trial {
+        Some(st) => {
+            let s = read_trial(st)
+                .with_context(|| format!("reading the static trial {}", st.display()))?;
+            let sf = st.display().to_string();
+            let t = marker_targets(&model, &s, &sf, &none, &identity)?;
+            Some(align_static(&t, &targets))
         }
-        for c in &changes {
-            eprintln!(
-                "segment length at {}: {:.1} mm → {:.1} mm ({} frames)",
-                c.joint,
-                1e3 * c.old,
-                1e3 * c.new,
-                c.frames
-            );
-        }
-        segment_changes = serde_json::json!(changes.iter().map(|c| serde_json::json!({"joint": c.joint, "old_m": c.old, "new_m": c.new, "frames": c.frames})).collect::<Vec<_>>());
-        calibrated
-    } else {
-        model
+        None => None,
     };
-    let model = if let Some(st) = &args.static_trial {
-        let s =
-            read_trial(st).with_context(|| format!("reading the static trial {}", st.display()))?;
-        let scol = |name: &str| s.markers.labels.iter().position(|l| l == name);
-        let mut frames = Vec::new();
-        let mut inputs = Vec::new();
-        for k in 0..s.markers.n_frames {
-            for name in &used {
-                let p = match scol(name) {
-                    Some(c) => s.markers.get(k, c).unwrap_or(Vector3::repeat(f64::NAN)),
-                    // Virtual markers are computed from the static trial's markers too.
-                    None => match model.virtual_markers().iter().find(|v| &v.name == name) {
-                        Some(v) => {
-                            inputs.clear();
-                            for input in v.inputs() {
-                                inputs.push(
-                                    scol(input)
-                                        .and_then(|c| s.markers.get(k, c))
-                                        .unwrap_or(Vector3::repeat(f64::NAN)),
-                                );
-                            }
-                            v.compute(&inputs)
-                        }
-                        None => Vector3::repeat(f64::NAN),
-                    },
-                };
-                frames.push(p);
-            }
-        }
-        let mean = mean_frame(&frames, m);
-        let present = mean
-            .iter()
-            .filter(|p| p.iter().all(|v| v.is_finite()))
-            .count();
-        if present < 3 {
-            bail!(
-                "static trial {}: only {present} of the {m} markers used for the motion are present (need ≥ 3)",
-                st.display()
-            );
-        }
-        let c = calibrate_markers(&model, &refs, &mean, 30, args.anchor);
-        eprintln!(
-            "static calibration on {}: RMS {:.1} mm → {:.1} mm",
-            st.display(),
-            1e3 * c.rms_history[0],
-            1e3 * c.rms_history.last().unwrap()
-        );
-        calibration =
-            serde_json::json!({"from": st.display().to_string(), "rms_history_m": c.rms_history});
-        c.model
-    } else if args.calibrate_from_motion {
-        let c = calibrate_markers(&model, &refs, &targets, 30, args.anchor);
-        eprintln!(
-            "calibration on the motion: mean RMS {:.1} mm → {:.1} mm",
-            1e3 * c.rms_history[0],
-            1e3 * c.rms_history.last().unwrap()
-        );
-        calibration = serde_json::json!({"from": "motion", "rms_history_m": c.rms_history});
-        c.model
-    } else {
-        model
+    let markers = match (&static_targets, args.calibrate_from_motion) {
+        (Some(s), _) => MarkerCalibrationSource::Static(s),
+        (None, true) => MarkerCalibrationSource::Motion,
+        (None, false) => MarkerCalibrationSource::None,
     };
-    let mut solver = IkSolver::new(&model, &refs, None, IkSettings::default())?;
-    let mut data = Data::new(&model);
-    let t0 = std::time::Instant::now();
-    let traj = track(
+    let calibrated = calibrate(
         &model,
-        &mut solver,
-        &mut data,
         &targets,
-        &model.neutral(),
-        &TrackSettings::default(),
-    );
-    let solve_s = t0.elapsed().as_secs_f64();
-    let valid: Vec<bool> = traj
-        .reports
-        .iter()
-        .map(|r| {
-            matches!(
-                r.status,
-                crate::kinematics::IkStatus::Converged
-                    | crate::kinematics::IkStatus::IterationLimit
-            )
-        })
-        .collect();
-    let (v, a) = tangent_derivatives(&model, &traj.q, &valid, 1.0 / fs);
+        &CalibrationOptions {
+            markers,
+            anchor: args.anchor,
+            segment_lengths: args.segment_lengths,
+        },
+        &file,
+    )?;
+    for line in &calibrated.log {
+        eprintln!("{line}");
+    }
+    let model = calibrated.model;
+    let weights = vec![1.0; m];
+    let solved = solve(&model, &targets, &weights, IkSettings::default(), &file)?;
+    let solve_s = solved.seconds;
+    let traj = solved.trajectory;
+    let (v, a) = derivatives(&model, &traj.q, &solved.valid, fs);
+    let used = targets.names.clone();
+    let missing = targets.missing.clone();
     let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
     let stem = args
         .markers
@@ -419,8 +247,7 @@ pub fn run(args: IkArgs) -> Result<()> {
         "marker_cutoff_rule": match args.cutoff { Cutoff::Auto => "residual analysis (Winter), median over coordinates", Cutoff::Hz(_) => "given" },
         "markers_used": used,
         "markers_missing_from_file": missing,
-        "marker_calibration": calibration,
-        "segment_lengths": segment_changes,
+        "calibration": calibrated.record,
         "failed_frames": q.failed_frames,
         "mean_abs_error_per_direction_m": q.mean_abs_per_direction,
         "rms_error_m": {"mean": mean(&rms), "max": peak(&rms)},
@@ -472,14 +299,6 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Where an IK target comes from.
-enum Source {
-    /// A column of the recording.
-    File(usize),
-    /// A virtual marker of the model (index) from these recording columns.
-    Virtual(usize, Vec<usize>),
-}
-
 /// `--cutoff`: a frequency in Hz (0 = no filter) or `auto` (Winter's residual analysis).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Cutoff {
@@ -502,41 +321,4 @@ impl std::str::FromStr for Cutoff {
             )),
         }
     }
-}
-
-/// Median of Winter's residual-analysis cut-off over every marker coordinate (longest
-/// gap-free run of each, ≥ 64 samples); `(cut-off Hz, coordinates used)`. Falls back
-/// to 6 Hz when no coordinate qualifies.
-fn residual_cutoff(targets: &[Vector3<f64>], m: usize, fs: f64) -> (f64, usize) {
-    use crate::signal::{ResidualConfig, finite_runs, residual_analysis};
-    let n = targets.len() / m.max(1);
-    let mut found = Vec::new();
-    let mut x = vec![0.0; n];
-    for i in 0..m {
-        for a in 0..3 {
-            for k in 0..n {
-                x[k] = targets[k * m + i][a];
-            }
-            let Some(run) = finite_runs(&x).max_by_key(|r| r.len()) else {
-                continue;
-            };
-            if run.len() < 64 {
-                continue;
-            }
-            if let Ok(r) = residual_analysis(
-                &x[run.start..run.start + run.len()],
-                fs,
-                &ResidualConfig::default(),
-            ) {
-                if r.cutoff_hz.is_finite() {
-                    found.push(r.cutoff_hz);
-                }
-            }
-        }
-    }
-    if found.is_empty() {
-        return (6.0, 0);
-    }
-    found.sort_by(|a, b| a.total_cmp(b));
-    (found[found.len() / 2], found.len())
 }

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod id;
 mod ik;
 pub mod inspect;
 mod model;
@@ -35,6 +36,8 @@ pub enum Command {
     Inspect(inspect::InspectArgs),
     /// Inverse kinematics: fit a model to every frame of a marker recording.
     Ik(ik::IkArgs),
+    /// Inverse dynamics from a coordinates `.mot` and external loads (like OpenSim's ID tool).
+    Id(id::IdArgs),
     /// Process a session folder into joint angles, joint loads, COM/COP, residuals.
     Run(run::RunArgs),
     /// Print the resolved plan of a session (no computation).
@@ -52,6 +55,7 @@ where
         Command::Model(a) => model::run(a).map(|()| ExitCode::SUCCESS),
         Command::Inspect(args) => inspect::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Ik(args) => ik::run(args).map(|()| ExitCode::SUCCESS),
+        Command::Id(args) => id::run(args).map(|()| ExitCode::SUCCESS),
         Command::Run(args) => run::run(&args),
         Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
     }

@@ -62,7 +62,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                     if unsolved.is_empty() {
                         String::new()
                     } else {
-                        format!("; {} frames unsolved (NaN rows, listed in summary.json)", unsolved.len())
+                        format!(
+                            "; {} frames unsolved (NaN rows, listed in summary.json)",
+                            unsolved.len()
+                        )
                     }
                 );
                 for n in &t.notes {

@@ -205,7 +205,9 @@ impl PipelineConfig {
         }
         for (m, w) in &self.ik.weights {
             if !(w.is_finite() && *w >= 0.0) {
-                return bad(format!("ik.weights.{m} = {w}: weights must be finite and ≥ 0"));
+                return bad(format!(
+                    "ik.weights.{m} = {w}: weights must be finite and ≥ 0"
+                ));
             }
         }
         if !(self.residuals.max_force_n > 0.0 && self.residuals.max_moment_nm > 0.0) {

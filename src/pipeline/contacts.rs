@@ -277,7 +277,7 @@ pub fn assign_auto(
         .filter(|(_, h)| **h > 0)
         .map(|(b, h)| (b, *h))
         .collect();
-    ranked.sort_by(|a, b| b.1.cmp(&a.1));
+    ranked.sort_by_key(|r| std::cmp::Reverse(r.1));
     let evidence = ranked
         .iter()
         .map(|(b, h)| (model.bodies()[*b].name.clone(), *h))

@@ -258,7 +258,9 @@ pub fn filter_coordinates(
         ButterworthSpec::lowpass(2, cutoff_hz).zero_phase_3db(),
         rate_hz,
     )
-    .map_err(|e| PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}")))?;
+    .map_err(|e| {
+        PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
+    })?;
     // Quaternion sign continuity (q and −q are the same rotation).
     for b in model.bodies() {
         let j = &b.joint;

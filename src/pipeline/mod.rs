@@ -12,6 +12,7 @@
 //! * [`dynamics`] — RNEA per frame: joint loads, root residual, COM, COP, base of
 //!   support.
 //! * [`ik`], [`loads_tables`] — results as tidy tables (DESIGN.md §6).
+//! * [`id`] — coordinates from a `.mot` for `biodyn id`.
 //! * [`trial`] — one trial through every stage, in memory.
 //! * [`runner`] — plan, parallel run, atomic outputs, [`provenance`].
 
@@ -19,6 +20,7 @@ pub mod config;
 pub mod contacts;
 pub mod dynamics;
 pub mod error;
+pub mod id;
 pub mod ik;
 pub mod kinematics;
 pub mod loads_tables;

@@ -97,7 +97,10 @@ pub fn plan(session_dir: &Path, out_dir: Option<&Path>) -> Result<Plan, Pipeline
         if model.frame_index(name).is_none() {
             return Err(PipelineError::config(
                 &sfile,
-                format!("IK weight for '{name}', which is not a frame of model '{}'", model.name()),
+                format!(
+                    "IK weight for '{name}', which is not a frame of model '{}'",
+                    model.name()
+                ),
             ));
         }
     }
@@ -252,7 +255,9 @@ fn check_out_dir(plan: &Plan) -> Result<(), PipelineError> {
 
 /// Session-level calibration input: the static trial's targets, or `None`. Errors
 /// here fail every trial (each reports it).
-fn static_targets(plan: &Plan) -> Result<Option<(MarkerTargets, Model, Vec<String>)>, PipelineError> {
+fn static_targets(
+    plan: &Plan,
+) -> Result<Option<(MarkerTargets, Model, Vec<String>)>, PipelineError> {
     let cfg = &plan.pipeline.config;
     let Some(path) = &plan.static_trial else {
         return Ok(None);
@@ -261,7 +266,8 @@ fn static_targets(plan: &Plan) -> Result<Option<(MarkerTargets, Model, Vec<Strin
         return Ok(None);
     }
     let file = path.display().to_string();
-    let trial = read_trial(path).map_err(|e| PipelineError::trial(&file, Stage::Ingest, e.to_string()))?;
+    let trial =
+        read_trial(path).map_err(|e| PipelineError::trial(&file, Stage::Ingest, e.to_string()))?;
     let targets = marker_targets(
         &plan.model,
         &trial,
@@ -340,7 +346,10 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunReport, PipelineError> {
                     bar.finish_with_message(match &outcome.result {
                         Ok(f) if f.is_empty() => "done".to_string(),
                         Ok(f) => format!("done, {} frames unsolved", f.len()),
-                        Err(e) => format!("FAILED at {}", e.stage().map(|s| s.name()).unwrap_or("setup")),
+                        Err(e) => format!(
+                            "FAILED at {}",
+                            e.stage().map(|s| s.name()).unwrap_or("setup")
+                        ),
                     });
                     overall.inc(1);
                     outcomes.lock().expect("no poisoned lock")[i] = Some(outcome);
@@ -389,13 +398,21 @@ fn run_trial(plan: &Plan, t: &PlannedTrial, static_cal: &StaticCal) -> TrialOutc
                 ));
             }
         };
-        let trial = times.time(Stage::Ingest, || read_trial(&t.file)).map_err(|e| {
-            PipelineError::trial(&file, Stage::Ingest, e.to_string())
-        })?;
+        let trial = times
+            .time(Stage::Ingest, || read_trial(&t.file))
+            .map_err(|e| PipelineError::trial(&file, Stage::Ingest, e.to_string()))?;
         let grf = match &t.forces {
-            Some(f) => Some(times.time(Stage::Ingest, || crate::io::mot::read_mot(f)).map_err(|e| {
-                PipelineError::trial(&file, Stage::Ingest, format!("forces {}: {e}", f.display()))
-            })?),
+            Some(f) => Some(
+                times
+                    .time(Stage::Ingest, || crate::io::mot::read_mot(f))
+                    .map_err(|e| {
+                        PipelineError::trial(
+                            &file,
+                            Stage::Ingest,
+                            format!("forces {}: {e}", f.display()),
+                        )
+                    })?,
+            ),
             None => None,
         };
         let sets = grf.as_ref().map(|g| g.grf());
@@ -458,8 +475,15 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
         table.write_csv(&partial.join(format!("{}.csv", table.name)))?;
         table.write_parquet(&partial.join(format!("{}.parquet", table.name)))?;
     }
-    for (name, title, labels, rows, deg) in &r.opensim {
-        crate::table::write_mot(&partial.join(name), title, &r.time, labels, rows, *deg)?;
+    for f in &r.opensim {
+        crate::table::write_mot(
+            &partial.join(&f.name),
+            &f.title,
+            &r.time,
+            &f.labels,
+            &f.rows,
+            f.in_degrees,
+        )?;
     }
     let summary = partial.join("summary.json");
     std::fs::write(
@@ -495,7 +519,9 @@ fn write_provenance(
     }
     for f in files {
         let (hash, bytes) = file_hash(f).unwrap_or_else(|e| (format!("unreadable: {e}"), 0));
-        inputs.push(serde_json::json!({"file": f.display().to_string(), "sha256": hash, "bytes": bytes}));
+        inputs.push(
+            serde_json::json!({"file": f.display().to_string(), "sha256": hash, "bytes": bytes}),
+        );
     }
     let trials: Vec<serde_json::Value> = report
         .trials
@@ -543,11 +569,15 @@ fn write_provenance(
     let path = plan.out_dir.join("provenance.json");
     crate::table::atomic_write(&path, |f| {
         use std::io::Write;
-        f.write_all(serde_json::to_string_pretty(&prov).expect("json").as_bytes())
-            .map_err(|source| crate::table::TableError::Io {
-                path: path.display().to_string(),
-                source,
-            })
+        f.write_all(
+            serde_json::to_string_pretty(&prov)
+                .expect("json")
+                .as_bytes(),
+        )
+        .map_err(|source| crate::table::TableError::Io {
+            path: path.display().to_string(),
+            source,
+        })
     })?;
     Ok(())
 }

@@ -219,7 +219,10 @@ impl Session {
             if let Some(f) = &t.forces
                 && !self.path(f).is_file()
             {
-                return err(format!("forces file '{f}' of trial '{}' does not exist", t.file));
+                return err(format!(
+                    "forces file '{f}' of trial '{}' does not exist",
+                    t.file
+                ));
             }
             if !names.insert(trial_name(&t.file)) {
                 return err(format!(

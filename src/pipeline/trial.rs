@@ -61,13 +61,28 @@ pub enum ExternalLoads<'a> {
     Grf(&'a [crate::io::mot::GrfSet], &'a [f64]),
 }
 
+/// An OpenSim `.mot` / `.sto` file to write.
+#[derive(Debug, Clone)]
+pub struct OpenSimFile {
+    /// File name.
+    pub name: String,
+    /// Header title.
+    pub title: String,
+    /// Column labels after `time`.
+    pub labels: Vec<String>,
+    /// One row per frame.
+    pub rows: Vec<Vec<f64>>,
+    /// Angles in degrees.
+    pub in_degrees: bool,
+}
+
 /// A processed trial: its tables and summary, ready to write.
 #[derive(Debug, Clone)]
 pub struct TrialResult {
     /// Tables by name.
     pub tables: Vec<Table>,
-    /// OpenSim files `(file name, title, labels, rows, in_degrees)`.
-    pub opensim: Vec<(String, String, Vec<String>, Vec<Vec<f64>>, bool)>,
+    /// OpenSim `.mot` / `.sto` files.
+    pub opensim: Vec<OpenSimFile>,
     /// Frame times (s).
     pub time: Vec<f64>,
     /// Summary record (fit quality, residual peaks, assignment, parameters).
@@ -93,20 +108,43 @@ pub fn process_trial(
     let mut targets = marker_targets(inp.model, trial, file, inp.rename, &inp.lab_to_zup)?;
     let fs = targets.rate_hz;
     if !targets.missing.is_empty() {
-        notes.push(format!("model markers not in the file: {}", targets.missing.join(" ")));
+        notes.push(format!(
+            "model markers not in the file: {}",
+            targets.missing.join(" ")
+        ));
     }
     // Cut-offs.
     let (marker_cutoff, rule) = match cfg.markers.cutoff_hz {
         CutoffSetting::Hz(f) => (f, "given".to_string()),
         CutoffSetting::Word(_) => {
             let (fc, used) = residual_cutoff(&targets);
-            (fc, format!("residual analysis (Winter), median over {used} coordinates"))
+            (
+                fc,
+                format!("residual analysis (Winter), median over {used} coordinates"),
+            )
         }
     };
     let force_cutoff = match cfg.forces.cutoff_hz {
         CutoffSetting::Hz(f) => f,
         CutoffSetting::Word(_) => marker_cutoff,
     };
+    // Marker filtering (before calibration, which then sees the same targets as IK).
+    let t0 = std::time::Instant::now();
+    let marker_filter = if cfg.markers.filter == FilterTarget::Markers {
+        filter_targets(&mut targets, marker_cutoff, file)?
+    } else {
+        super::markers::FilterOutcome {
+            cutoff_hz: 0.0,
+            dropped_samples: 0,
+        }
+    };
+    let filter_s = t0.elapsed().as_secs_f64();
+    if marker_filter.dropped_samples > 0 {
+        notes.push(format!(
+            "{} marker samples lay in runs between gaps too short to filter and were dropped",
+            marker_filter.dropped_samples
+        ));
+    }
     // Calibration (marker layout) — segment lengths were set on the static trial, or
     // are set here from the motion.
     let calibrated = times.time(Stage::Calibrate, || {
@@ -126,30 +164,16 @@ pub fn process_trial(
     })?;
     notes.extend(calibrated.log.iter().cloned());
     let model = &calibrated.model;
-    // Markers and IK.
-    let t0 = std::time::Instant::now();
-    let marker_filter = if cfg.markers.filter == FilterTarget::Markers {
-        filter_targets(&mut targets, marker_cutoff, file)?
-    } else {
-        super::markers::FilterOutcome {
-            cutoff_hz: 0.0,
-            dropped_samples: 0,
-        }
-    };
-    if marker_filter.dropped_samples > 0 {
-        notes.push(format!(
-            "{} marker samples lay in runs between gaps too short to filter and were dropped",
-            marker_filter.dropped_samples
-        ));
-    }
+    // IK.
     let weights = marker_weights(&targets, inp.weights, file)?;
     let settings = IkSettings {
         max_iterations: cfg.ik.max_iterations,
         max_rms_error: cfg.ik.max_rms_error_m,
         ..IkSettings::default()
     };
+    let t1 = std::time::Instant::now();
     let mut solved = solve(model, &targets, &weights, settings, file)?;
-    times.add(Stage::Ik, t0.elapsed().as_secs_f64());
+    times.add(Stage::Ik, filter_s + t1.elapsed().as_secs_f64());
     let failed: Vec<usize> = (0..solved.valid.len())
         .filter(|&k| !solved.valid[k])
         .collect();
@@ -207,7 +231,11 @@ pub fn process_trial(
             let thr = cfg.forces.cop_threshold_n;
             let mut asg = Vec::with_capacity(plates.len());
             for p in 0..plates.len() {
-                let spec = inp.plate_bodies.get(&p).map(String::as_str).unwrap_or("auto");
+                let spec = inp
+                    .plate_bodies
+                    .get(&p)
+                    .map(String::as_str)
+                    .unwrap_or("auto");
                 asg.push(match spec {
                     "none" => Assignment {
                         plate: p,
@@ -241,6 +269,25 @@ pub fn process_trial(
             Ok((plates, asg))
         },
     )?;
+    for a in &assignments {
+        let peak = plates[a.plate]
+            .force
+            .iter()
+            .map(|f| f.z)
+            .fold(f64::NAN, f64::max);
+        if a.body.is_none() && peak >= cfg.forces.cop_threshold_n {
+            notes.push(format!(
+                "plate {} ({}) is loaded (peak F_z {peak:.0} N) but {}; its load is not applied — assign it in session.toml if a body stands on it",
+                a.plate + 1,
+                plates[a.plate].name,
+                if a.how == "auto" {
+                    "no body's contact points lie over it"
+                } else {
+                    "the session marks it `none`"
+                }
+            ));
+        }
+    }
     // Dynamics.
     let dynamics = times.time(Stage::Dynamics, || {
         inverse_dynamics(
@@ -272,24 +319,24 @@ pub fn process_trial(
     let (ik_labels, ik_rows) = mot_columns(model, traj);
     let (sto_labels, sto_rows) = loads_sto_columns(model, &dynamics);
     let opensim = vec![
-        (
-            format!("{}_ik.mot", id.trial),
-            format!("{} (biodyn run, model {})", id.trial, model.name()),
-            ik_labels,
-            ik_rows,
-            true,
-        ),
-        (
-            format!("{}_loads.sto", id.trial),
-            format!(
+        OpenSimFile {
+            name: format!("{}_ik.mot", id.trial),
+            title: format!("{} (biodyn run, model {})", id.trial, model.name()),
+            labels: ik_labels,
+            rows: ik_rows,
+            in_degrees: true,
+        },
+        OpenSimFile {
+            name: format!("{}_loads.sto", id.trial),
+            title: format!(
                 "{} joint loads, parent axes (biodyn run, model {})",
                 id.trial,
                 model.name()
             ),
-            sto_labels,
-            sto_rows,
-            false,
-        ),
+            labels: sto_labels,
+            rows: sto_rows,
+            in_degrees: false,
+        },
     ];
     let summary = summarise(
         model,
@@ -300,7 +347,10 @@ pub fn process_trial(
         &plates,
         cfg,
         SummaryParams {
-            marker_cutoff: marker_filter.cutoff_hz.max(if cfg.markers.filter == FilterTarget::Coordinates { marker_cutoff } else { 0.0 }),
+            marker_cutoff: match cfg.markers.filter {
+                FilterTarget::Markers => marker_filter.cutoff_hz,
+                FilterTarget::Coordinates => marker_cutoff,
+            },
             rule: &rule,
             force_cutoff,
             calibration: &calibrated.record,
@@ -339,7 +389,12 @@ fn summarise(
     p: SummaryParams,
 ) -> serde_json::Value {
     let q = traj.quality();
-    let finite = |v: &[f64]| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
+    let finite = |v: &[f64]| {
+        v.iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect::<Vec<_>>()
+    };
     let mean = |v: &[f64]| {
         if v.is_empty() {
             f64::NAN

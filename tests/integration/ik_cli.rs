@@ -101,7 +101,7 @@ fn ik_command_calibrates_solves_and_writes_complete_tables() {
         serde_json::from_str(&std::fs::read_to_string(out.join("ik_summary.json")).unwrap())
             .unwrap();
     let rms = summary["rms_error_m"]["mean"].as_f64().unwrap();
-    let hist = summary["marker_calibration"]["rms_history_m"]
+    let hist = summary["calibration"]["markers"]["rms_history_m"]
         .as_array()
         .unwrap();
     eprintln!(
@@ -254,7 +254,7 @@ fn ik_with_plug_in_gait_joint_centres_on_the_real_vaila_trial() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("ik_summary.json")).unwrap())
             .unwrap();
     // Nexus's RKJC–RAJC distance of this child is about 0.20 m; sts13 scaled to 1.03 m says 0.26 m.
-    let shank = s["segment_lengths"]
+    let shank = s["calibration"]["segment_lengths"]
         .as_array()
         .unwrap()
         .iter()
