@@ -70,6 +70,7 @@ pub fn parse_trc(text: &str, file: &str, units: Option<LengthUnit>) -> Result<Tr
         .map(String::from)
         .collect();
     let header_markers: Option<usize> = get("NumMarkers").and_then(|v| v.parse().ok());
+    let header_frames: Option<usize> = get("NumFrames").and_then(|v| v.parse().ok());
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let mut frame_numbers = Vec::new();
     let mut times = Vec::new();
@@ -150,6 +151,15 @@ pub fn parse_trc(text: &str, file: &str, units: Option<LengthUnit>) -> Result<Tr
         .copied()
         .filter(|f| f.is_finite() && *f >= 0.0)
         .unwrap_or(1.0) as u32;
+    // Fewer rows than announced: the file was cut short.
+    let truncated = header_frames
+        .filter(|&h| h > rows.len())
+        .map(|h| (rows.len(), h));
+    if let Some((got, want)) = truncated {
+        warnings.push(format!(
+            "NumFrames says {want} but the file holds {got} rows (truncated?)"
+        ));
+    }
     Ok(Trial {
         source: file.into(),
         format: "TRC".into(),
@@ -164,6 +174,7 @@ pub fn parse_trc(text: &str, file: &str, units: Option<LengthUnit>) -> Result<Tr
         },
         point_unit: (unit.symbol().into(), s),
         warnings,
+        truncated,
         ..Default::default()
     })
 }

@@ -144,6 +144,9 @@ pub struct Trial {
     pub point_unit: (String, f64),
     /// Non-fatal problems found while reading, for the user.
     pub warnings: Vec<String>,
+    /// `(frames read, frames announced)` when the file ends before its announced
+    /// last frame: the recording is incomplete (the session pipeline refuses it).
+    pub truncated: Option<(usize, usize)>,
 }
 
 impl Trial {

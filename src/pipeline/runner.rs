@@ -401,6 +401,16 @@ fn run_trial(plan: &Plan, t: &PlannedTrial, static_cal: &StaticCal) -> TrialOutc
         let trial = times
             .time(Stage::Ingest, || read_trial(&t.file))
             .map_err(|e| PipelineError::trial(&file, Stage::Ingest, e.to_string()))?;
+        if let Some((got, want)) = trial.truncated {
+            return Err(PipelineError::at_frame(
+                &file,
+                Stage::Ingest,
+                got,
+                format!(
+                    "the file ends after {got} of its {want} announced frames (truncated); not processed"
+                ),
+            ));
+        }
         let grf = match &t.forces {
             Some(f) => Some(
                 times

@@ -12,6 +12,7 @@ mod ingest_c3d_golden;
 mod ingest_c3dio_defects;
 mod ingest_text;
 mod models;
+mod pipeline;
 mod signal;
 mod tables;
 mod util;

@@ -201,6 +201,8 @@ pub(crate) struct Decoded {
     pub markers: PointSet,
     pub model_outputs: PointSet,
     pub analog: AnalogSet,
+    /// `(frames read, frames announced)` when the data section is short.
+    pub truncated: Option<(usize, usize)>,
 }
 
 /// Decode markers, model outputs and analog channels.
@@ -226,6 +228,7 @@ pub(crate) fn decode(
     let available = bytes.len().saturating_sub(start);
     let needed = l.n_frames.saturating_mul(frame_bytes);
     let mut l = l.clone();
+    let mut truncated = None;
     if needed > available {
         let complete = available.checked_div(frame_bytes).unwrap_or(0);
         if complete == 0 {
@@ -242,6 +245,7 @@ pub(crate) fn decode(
             "the data section ends after {complete} of the {} announced frames; reading {complete} (as ezc3d does)",
             l.n_frames
         ));
+        truncated = Some((complete, l.n_frames));
         l.n_frames = complete;
     }
     let l = &l;
@@ -420,6 +424,7 @@ pub(crate) fn decode(
         markers,
         model_outputs: outputs,
         analog,
+        truncated,
     })
 }
 

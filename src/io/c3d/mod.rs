@@ -216,6 +216,7 @@ pub fn parse_c3d(bytes: &[u8], file: &str, opts: &C3dOptions) -> Result<Trial, C
         if layout.float { "float" } else { "integer" }
     );
     let point_order = decoded.point_order;
+    let truncated = decoded.truncated;
     let (markers, model_outputs, analog): (PointSet, PointSet, AnalogSet) =
         (decoded.markers, decoded.model_outputs, decoded.analog);
     Ok(Trial {
@@ -231,6 +232,7 @@ pub fn parse_c3d(bytes: &[u8], file: &str, opts: &C3dOptions) -> Result<Trial, C
         point_order,
         point_unit: (unit, unit_to_m),
         warnings,
+        truncated,
     })
 }
 

@@ -1,0 +1,438 @@
+//! The session pipeline: stage composition against exact dynamics, session and
+//! pipeline file errors, and a corrupt trial inside a session.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use biodyn::dynamics::{ExternalWrench, rnea};
+use biodyn::io::mot::GrfSet;
+use biodyn::io::{PointSet, Trial};
+use biodyn::kinematics::{forward_kinematics, frame_position_world};
+use biodyn::model::builtin::{self, Subject};
+use biodyn::model::{Data, FrameKind, Model};
+use biodyn::pipeline::TrialId;
+use biodyn::pipeline::config::{BUILTIN_PIPELINES, PipelineConfig};
+use biodyn::pipeline::dynamics::signed_distance_to_hull;
+use biodyn::pipeline::markers::up_axis_rotation;
+use biodyn::pipeline::provenance::StageTimes;
+use biodyn::pipeline::trial::{ExternalLoads, TrialInputs, process_trial};
+use biodyn::spatial::Force;
+use biodyn::table::{Column, Table};
+use nalgebra::{DVector, Matrix3, Vector3};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_biodyn"))
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("biodyn-pipe-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn col<'t>(t: &'t Table, name: &str) -> &'t Column {
+    &t.columns[t.names.iter().position(|n| n == name).unwrap()]
+}
+
+fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
+    match col(t, name) {
+        Column::F64(v) => v,
+        _ => panic!("{name} is not a float column"),
+    }
+}
+
+fn strs<'t>(t: &'t Table, name: &str) -> &'t [String] {
+    match col(t, name) {
+        Column::Str(v) => v,
+        _ => panic!("{name} is not a text column"),
+    }
+}
+
+/// Smooth STS-like motion: configuration at time t (s) over a 2 s trial.
+fn pose(model: &Model, t: f64) -> DVector<f64> {
+    let u = (t / 2.0).clamp(0.0, 1.0);
+    let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    crate::ik::sts_pose(model, s)
+}
+
+/// Exact tangent velocity and acceleration of [`pose`] by fine central differences.
+fn exact_va(model: &Model, t: f64) -> (DVector<f64>, DVector<f64>) {
+    let h = 1e-4;
+    let (qm, q0, qp) = (pose(model, t - h), pose(model, t), pose(model, t + h));
+    let dp = model.difference(&q0, &qp);
+    let dm = model.difference(&q0, &qm);
+    ((&dp - &dm) / (2.0 * h), (&dp + &dm) / (h * h))
+}
+
+/// The world wrench (about the origin) that makes the root residual of `q, v, a`
+/// vanish when applied to any body.
+fn required_wrench(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    a: &DVector<f64>,
+) -> Force {
+    rnea(model, data, q, v, a, &[]);
+    forward_kinematics(model, data, q);
+    let x = data.world_m_body[0];
+    let f = x.rot * Vector3::new(data.tau[0], data.tau[1], data.tau[2]);
+    let n = x.rot * Vector3::new(data.tau[3], data.tau[4], data.tau[5]);
+    Force::new(f, n + x.trans.cross(&f))
+}
+
+fn pipeline_without_calibration() -> PipelineConfig {
+    let text = BUILTIN_PIPELINES
+        .iter()
+        .find(|(n, _)| *n == "sts")
+        .unwrap()
+        .1;
+    let text = text
+        .replace("markers = \"static\"", "markers = \"none\"")
+        .replace("cutoff_hz = 6.0", "cutoff_hz = 0");
+    PipelineConfig::parse(&text, "test").unwrap()
+}
+
+/// Exact markers and an exactly consistent external wrench through every stage:
+/// IK recovers q, the derivatives are second-order finite differences, so joint
+/// loads match the exact inverse dynamics to the finite-difference error and the
+/// root residual is at that floor.
+#[test]
+fn stages_reproduce_exact_inverse_dynamics() {
+    let model = builtin::sts13(&Subject::default()).unwrap();
+    let fs = 100.0;
+    let n = 201;
+    let markers = model.frames_of_kind(FrameKind::Marker);
+    let mut data = Data::new(&model);
+    let mut pts = PointSet {
+        labels: markers
+            .iter()
+            .map(|&f| model.frames()[f].name.clone())
+            .collect(),
+        descriptions: vec![String::new(); markers.len()],
+        units: vec!["m".into(); markers.len()],
+        n_frames: n,
+        data: Vec::with_capacity(n * markers.len() * 3),
+    };
+    let (mut force, mut point, mut torque) = (vec![], vec![], vec![]);
+    let mut truth = Vec::new(); // (frame, knee_l moment parent axes, hip_l, ankle_l)
+    let foot_l = model.body_index("foot_l").unwrap();
+    for k in 0..n {
+        let t = k as f64 / fs;
+        let q = pose(&model, t);
+        forward_kinematics(&model, &mut data, &q);
+        for &f in &markers {
+            pts.data
+                .extend(frame_position_world(&model, &data, f).iter());
+        }
+        let (v, a) = exact_va(&model, t);
+        let w = required_wrench(&model, &mut data, &q, &v, &a);
+        force.push(w.f);
+        point.push(Vector3::zeros());
+        torque.push(w.n);
+        rnea(
+            &model,
+            &mut data,
+            &q,
+            &v,
+            &a,
+            &[ExternalWrench {
+                body: foot_l,
+                wrench_world: w,
+            }],
+        );
+        assert!(
+            data.tau.rows(0, 6).norm() < 1e-8,
+            "the wrench closes the root residual"
+        );
+        truth.push(["hip_l", "knee_l", "ankle_l", "sacrum"].map(|j| {
+            biodyn::dynamics::joint_wrench_parent(&data, model.joint_index(j).unwrap()).1
+        }));
+    }
+    let trial = Trial {
+        source: "exact".into(),
+        point_rate_hz: fs,
+        first_frame: 1,
+        markers: pts,
+        ..Default::default()
+    };
+    let grf = [GrfSet {
+        name: "ground".into(),
+        force,
+        point,
+        torque,
+    }];
+    let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
+    let cfg = pipeline_without_calibration();
+    let (rename, weights) = (BTreeMap::new(), BTreeMap::new());
+    let mut plates = BTreeMap::new();
+    plates.insert(0usize, "foot_l".to_string());
+    let inputs = TrialInputs {
+        id: TrialId {
+            subject: "s".into(),
+            trial: "exact".into(),
+            condition: "c".into(),
+        },
+        file: "exact".into(),
+        model: &model,
+        static_targets: None,
+        pipeline: &cfg,
+        rename: &rename,
+        weights: &weights,
+        lab_to_zup: Matrix3::identity(),
+        plate_bodies: &plates,
+        height_m: 1.75,
+    };
+    let r = process_trial(
+        &inputs,
+        &trial,
+        ExternalLoads::Grf(&grf, &time),
+        StageTimes::default(),
+    )
+    .unwrap();
+    assert!(r.failed_frames.is_empty());
+    let table = |name: &str| r.tables.iter().find(|t| t.name == name).unwrap();
+    // Root residual at the finite-difference floor (ends excluded: one-sided stencils).
+    let res = table("residuals");
+    let fnorm = f64s(res, "f_norm");
+    let bw = model.total_mass() * 9.81;
+    let peak = fnorm[2..n - 2].iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "exact pipeline: peak residual force {peak:.3e} N ({:.2e} %BW)",
+        100.0 * peak / bw
+    );
+    assert!(peak < 0.005 * bw, "residual {peak} N");
+    // Joint moments (parent axes) vs the exact ones.
+    let jl = table("joint_loads");
+    let (joints, axes) = (strs(jl, "joint"), strs(jl, "expressed_in"));
+    let (mx, my, mz) = (f64s(jl, "mx"), f64s(jl, "my"), f64s(jl, "mz"));
+    let nb = model.nbodies();
+    for (ji, name) in ["hip_l", "knee_l", "ankle_l", "sacrum"].iter().enumerate() {
+        let (mut se, mut peak) = (0.0, 0.0f64);
+        let mut count = 0;
+        for k in 2..n - 2 {
+            let row = (k * nb..(k + 1) * nb)
+                .flat_map(|b| [3 * b, 3 * b + 1, 3 * b + 2])
+                .find(|&r| joints[r] == *name && axes[r] == "parent")
+                .unwrap();
+            let got = Vector3::new(mx[row], my[row], mz[row]);
+            let want = truth[k][ji];
+            se += (got - want).norm_squared();
+            peak = peak.max(want.norm());
+            count += 1;
+        }
+        let rms = (se / count as f64).sqrt();
+        eprintln!("exact pipeline: {name} moment RMS error {rms:.3e} N·m of peak {peak:.1} N·m");
+        assert!(rms < 0.005 * peak, "{name}: RMS {rms} vs peak {peak}");
+    }
+    // Tables are tidy and complete: frame × body for com, plates + global + feet for cop.
+    assert_eq!(table("com").n_rows(), n * (nb + 1));
+    assert_eq!(table("cop").n_rows(), n * 3);
+    for t in &r.tables {
+        t.validate().unwrap();
+        assert_eq!(
+            &t.names[..5],
+            ["subject", "trial", "condition", "frame", "time_s"]
+        );
+    }
+}
+
+#[test]
+fn up_axis_rotations_are_proper_and_bring_up_to_z() {
+    for (up, v) in [
+        ("+z", Vector3::z()),
+        ("-z", -Vector3::z()),
+        ("+y", Vector3::y()),
+        ("-y", -Vector3::y()),
+        ("+x", Vector3::x()),
+        ("-x", -Vector3::x()),
+    ] {
+        let r = up_axis_rotation(up).unwrap();
+        assert!((r.determinant() - 1.0).abs() < 1e-12, "{up}");
+        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12);
+        assert!((r * v - Vector3::z()).norm() < 1e-12, "{up}");
+    }
+    // OpenSim: x forward stays forward.
+    assert!((up_axis_rotation("+y").unwrap() * Vector3::x() - Vector3::x()).norm() < 1e-12);
+    assert!(up_axis_rotation("up").is_none());
+}
+
+#[test]
+fn base_of_support_distance_is_signed_and_exact_on_a_square() {
+    let mut sq = vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, 0.5)];
+    assert!((signed_distance_to_hull(&mut sq, (0.5, 0.5)) - 0.5).abs() < 1e-12);
+    assert!((signed_distance_to_hull(&mut sq, (0.9, 0.5)) - 0.1).abs() < 1e-12);
+    assert!((signed_distance_to_hull(&mut sq, (1.3, 0.5)) + 0.3).abs() < 1e-12);
+    assert!((signed_distance_to_hull(&mut sq, (2.0, 2.0)) + 2f64.sqrt()).abs() < 1e-12);
+    let mut line = vec![(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)];
+    assert!(signed_distance_to_hull(&mut line, (0.5, 0.0)).is_nan());
+}
+
+/// A session folder with `trials` (name → file bytes) using the shipped sample C3D.
+fn session(tag: &str, extra: &str, trials: &[(&str, Vec<u8>)]) -> PathBuf {
+    let dir = tmpdir(tag);
+    let mut s = String::from(
+        "pipeline = \"pipe.toml\"\n[subject]\nid = \"S1\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\n[model]\nname = \"sts13\"\n",
+    );
+    for (name, bytes) in trials {
+        std::fs::write(dir.join(name), bytes).unwrap();
+        s += &format!("[[trial]]\nfile = \"{name}\"\ncondition = \"c\"\n");
+    }
+    s += extra;
+    std::fs::write(dir.join("session.toml"), s).unwrap();
+    let text = BUILTIN_PIPELINES
+        .iter()
+        .find(|(n, _)| *n == "sts")
+        .unwrap()
+        .1;
+    std::fs::write(
+        dir.join("pipe.toml"),
+        text.replace("markers = \"static\"", "markers = \"none\""),
+    )
+    .unwrap();
+    dir
+}
+
+fn sample_c3d() -> Vec<u8> {
+    std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/sts_synthetic.c3d"))
+        .unwrap()
+}
+
+#[test]
+fn a_corrupt_trial_fails_alone_and_leaves_no_output_that_looks_complete() {
+    let good = sample_c3d();
+    let bad = good[..good.len() / 3].to_vec();
+    // Plate 1 is the seat, plate 2 carries both feet (assigned to one, as Nexus does).
+    let plates =
+        "[[plate]]\nnumber = 1\nbody = \"pelvis\"\n[[plate]]\nnumber = 2\nbody = \"foot_l\"\n";
+    let dir = session(
+        "corrupt",
+        plates,
+        &[("good.c3d", good.clone()), ("bad.c3d", bad)],
+    );
+    let out = dir.join("out");
+    let o = bin()
+        .arg("run")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "2"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+    assert!(
+        stderr.contains("bad.c3d") && stderr.contains("ingest"),
+        "{stderr}"
+    );
+    for f in [
+        "kinematics.csv",
+        "kinematics.parquet",
+        "joint_loads.csv",
+        "com.parquet",
+        "cop.csv",
+        "residuals.csv",
+        "marker_fit.csv",
+        "summary.json",
+        "good_ik.mot",
+        "good_loads.sto",
+    ] {
+        assert!(out.join("good").join(f).is_file(), "{f}");
+    }
+    assert!(!out.join("bad").exists() && !out.join("bad.partial").exists());
+    let prov: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("provenance.json")).unwrap())
+            .unwrap();
+    let trials = prov["trials"].as_array().unwrap();
+    // (The made-up sample markers do not fit sts13 everywhere: some frames are unsolved.)
+    assert!(trials[0]["status"].as_str().unwrap().starts_with("ok"));
+    assert_eq!(trials[1]["status"], "failed");
+    assert_eq!(trials[1]["error"]["stage"], "ingest");
+    assert_eq!(prov["inputs"].as_array().unwrap().len(), 3);
+    assert!(prov["pipeline"]["sha256"].as_str().unwrap().len() == 64);
+    // Inputs untouched; a second run replaces the outputs.
+    assert_eq!(std::fs::read(dir.join("good.c3d")).unwrap(), good);
+    let o2 = bin()
+        .arg("run")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o2.status.code(), Some(2));
+    assert!(out.join("good/kinematics.csv").is_file() && !out.join("good.old").exists());
+}
+
+#[test]
+fn session_and_pipeline_mistakes_are_named_before_anything_runs() {
+    let good = sample_c3d();
+    let cases: [(&str, &str, &str); 4] = [
+        (
+            "unknown-key",
+            "[lab]\nup_axis = \"+z\"\ncolour = 1\n",
+            "colour",
+        ),
+        (
+            "bad-body",
+            "[[plate]]\nnumber = 1\nbody = \"hoof\"\n",
+            "hoof",
+        ),
+        ("bad-up", "[lab]\nup_axis = \"up\"\n", "up_axis"),
+        (
+            "twice",
+            "[[plate]]\nnumber = 1\nbody = \"auto\"\n[[plate]]\nnumber = 1\nbody = \"none\"\n",
+            "twice",
+        ),
+    ];
+    for (tag, extra, needle) in cases {
+        let dir = session(tag, extra, &[("good.c3d", good.clone())]);
+        let o = bin().arg("plan").arg(&dir).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{tag}");
+        assert!(
+            stderr.contains(needle) && stderr.contains("session.toml"),
+            "{tag}: {stderr}"
+        );
+        let o = bin().arg("run").arg(&dir).output().unwrap();
+        assert!(
+            !o.status.success() && !dir.join("biodyn-out").exists(),
+            "{tag}: nothing computed"
+        );
+    }
+    // A pipeline file with an unknown key, and a missing trial file.
+    let dir = session("pipe-key", "", &[("good.c3d", good.clone())]);
+    let p = std::fs::read_to_string(dir.join("pipe.toml")).unwrap();
+    std::fs::write(
+        dir.join("pipe.toml"),
+        p.replace("[ik]\n", "[ik]\nmax_iter = 3\n"),
+    )
+    .unwrap();
+    let o = bin().arg("plan").arg(&dir).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && stderr.contains("max_iter") && stderr.contains("pipe.toml"),
+        "{stderr}"
+    );
+    let dir = session("missing", "", &[("good.c3d", good)]);
+    std::fs::remove_file(dir.join("good.c3d")).unwrap();
+    let o = bin().arg("plan").arg(&dir).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("good.c3d"));
+    // The plan of a good session names every resolved parameter.
+    let dir = session(
+        "plan",
+        "[[plate]]\nnumber = 1\nbody = \"pelvis\"\n",
+        &[("good.c3d", sample_c3d())],
+    );
+    let o = bin().arg("plan").arg(&dir).output().unwrap();
+    assert!(o.status.success());
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(plan["model"]["dof"], 42);
+    assert_eq!(
+        plan["pipeline"]["config"]["forces"]["cop_threshold_n"],
+        20.0
+    );
+    assert_eq!(plan["plates"][0]["body"], "pelvis");
+    assert!(!dir.join("biodyn-out").exists(), "plan computes nothing");
+}
