@@ -1,5 +1,8 @@
 //! The single integration-test binary (ripgrep style): one module per area.
 
+// Numeric checks index several parallel arrays by the same frame index.
+#![allow(clippy::needless_range_loop)]
+
 mod analytic;
 mod consistency;
 mod golden_mujoco;
