@@ -15,7 +15,8 @@ use crate::model::file::load_model;
 use crate::pipeline::TrialId;
 use crate::pipeline::ik::{kinematics_table, marker_fit_table, mot_columns};
 use crate::pipeline::kinematics::{
-    CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives, solve,
+    CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives,
+    filter_coordinates, marker_weights, solve,
 };
 use crate::pipeline::markers::{filter_targets, marker_targets, residual_cutoff};
 use crate::table::write_mot;
@@ -56,6 +57,13 @@ pub struct IkArgs {
     /// (seed 001's pre-process; needs joint-centre points such as RHJC/RKJC/RAJC).
     #[arg(long)]
     pub segment_lengths: bool,
+    /// Where the low-pass is applied: to the markers before IK (default) or to the
+    /// joint coordinates after it.
+    #[arg(long, value_enum, default_value_t = FilterArg::Markers)]
+    pub filter: FilterArg,
+    /// Per-marker IK weight, `MARKER=WEIGHT` (default 1); repeat per marker.
+    #[arg(long, value_name = "MARKER=WEIGHT")]
+    pub weight: Vec<String>,
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
@@ -102,7 +110,15 @@ pub fn run(args: IkArgs) -> Result<()> {
             fc
         }
     };
-    let filtered = filter_targets(&mut targets, cutoff, &file)?;
+    let on_markers = args.filter == FilterArg::Markers;
+    let filtered = if on_markers {
+        filter_targets(&mut targets, cutoff, &file)?
+    } else {
+        crate::pipeline::markers::FilterOutcome {
+            cutoff_hz: cutoff,
+            dropped_samples: 0,
+        }
+    };
     if cutoff > 0.0 && filtered.cutoff_hz == 0.0 {
         eprintln!(
             "note: {n} frames are too few to low-pass filter (zero-phase padding needs more); markers used unfiltered"
@@ -144,8 +160,28 @@ pub fn run(args: IkArgs) -> Result<()> {
         eprintln!("{line}");
     }
     let model = calibrated.model;
-    let weights = vec![1.0; m];
-    let solved = solve(&model, &targets, &weights, IkSettings::default(), &file)?;
+    let mut by_name = BTreeMap::new();
+    for spec in &args.weight {
+        let parsed = spec
+            .split_once('=')
+            .and_then(|(n, w)| Some((n.to_string(), w.parse::<f64>().ok()?)));
+        let Some((name, w)) = parsed else {
+            bail!("--weight {spec}: write MARKER=WEIGHT (e.g. RASI=2)");
+        };
+        by_name.insert(name, w);
+    }
+    let weights = marker_weights(&targets, &by_name, "--weight")?;
+    let mut solved = solve(&model, &targets, &weights, IkSettings::default(), &file)?;
+    if !on_markers {
+        filter_coordinates(
+            &model,
+            &mut solved.trajectory.q,
+            &solved.valid,
+            cutoff,
+            fs,
+            &file,
+        )?;
+    }
     let solve_s = solved.seconds;
     let traj = solved.trajectory;
     let (v, a) = derivatives(&model, &traj.q, &solved.valid, fs);
@@ -244,6 +280,8 @@ pub fn run(args: IkArgs) -> Result<()> {
         "frames": n,
         "rate_hz": fs,
         "marker_cutoff_hz": cutoff,
+        "filter_applied_to": if on_markers { "markers" } else { "coordinates" },
+        "marker_weights": by_name,
         "marker_cutoff_rule": match args.cutoff { Cutoff::Auto => "residual analysis (Winter), median over coordinates", Cutoff::Hz(_) => "given" },
         "markers_used": used,
         "markers_missing_from_file": missing,
@@ -297,6 +335,15 @@ fn same_file(a: &Path, b: &Path) -> bool {
         (Ok(x), Ok(y)) => x == y,
         _ => false,
     }
+}
+
+/// `--filter`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FilterArg {
+    /// Marker coordinates before IK.
+    Markers,
+    /// Joint coordinates after IK.
+    Coordinates,
 }
 
 /// `--cutoff`: a frequency in Hz (0 = no filter) or `auto` (Winter's residual analysis).

@@ -436,3 +436,104 @@ fn session_and_pipeline_mistakes_are_named_before_anything_runs() {
     assert_eq!(plan["plates"][0]["body"], "pelvis");
     assert!(!dir.join("biodyn-out").exists(), "plan computes nothing");
 }
+
+/// Filtering joint coordinates after IK: quaternion sign flips in the input do not
+/// matter, a slow rotation passes unchanged and a 25 Hz wobble is removed.
+#[test]
+fn coordinate_filter_is_sign_safe_and_low_pass() {
+    use biodyn::pipeline::kinematics::filter_coordinates;
+    use nalgebra::UnitQuaternion;
+    let model = builtin::sts13(&Subject::default()).unwrap();
+    let j = model.bodies()[model.joint_index("knee_l").unwrap()]
+        .joint
+        .clone();
+    let fs = 100.0;
+    let n = 300;
+    let slow = |t: f64| 0.8 * (2.0 * std::f64::consts::PI * 0.5 * t).sin();
+    let mut q: Vec<DVector<f64>> = (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            let wobble = 0.05 * (2.0 * std::f64::consts::PI * 25.0 * t).sin();
+            let mut qk = model.neutral();
+            let u = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, slow(t) + wobble, 0.0));
+            biodyn::model::write_quat(&u, &mut qk.as_mut_slice()[j.idx_q..j.idx_q + 4]);
+            if k % 7 == 3 {
+                // The same rotation, other sign.
+                for c in 0..4 {
+                    qk[j.idx_q + c] = -qk[j.idx_q + c];
+                }
+            }
+            qk
+        })
+        .collect();
+    let valid = vec![true; n];
+    filter_coordinates(&model, &mut q, &valid, 6.0, fs, "test").unwrap();
+    let mut worst = 0.0f64;
+    for k in 20..n - 20 {
+        let got = biodyn::model::quat_from_slice(&q[k].as_slice()[j.idx_q..j.idx_q + 4]);
+        let want = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, slow(k as f64 / fs), 0.0));
+        worst = worst.max(got.angle_to(&want));
+    }
+    eprintln!("coordinate filter: worst angle error {worst:.2e} rad (wobble 5e-2 rad at 25 Hz)");
+    assert!(worst < 3e-3, "{worst}");
+}
+
+/// A zero IK weight removes a marker from the fit: displacing it changes nothing.
+#[test]
+fn marker_weights_change_the_fit() {
+    use biodyn::kinematics::IkSettings;
+    use biodyn::pipeline::kinematics::{marker_weights, solve};
+    use biodyn::pipeline::markers::MarkerTargets;
+    let model = builtin::sts13(&Subject::default()).unwrap();
+    let ids = model.frames_of_kind(FrameKind::Marker);
+    let names: Vec<String> = ids
+        .iter()
+        .map(|&f| model.frames()[f].name.clone())
+        .collect();
+    let mut data = Data::new(&model);
+    let n = 20;
+    let mut positions = Vec::new();
+    for k in 0..n {
+        let q = pose(&model, k as f64 / 10.0);
+        forward_kinematics(&model, &mut data, &q);
+        for (i, &f) in ids.iter().enumerate() {
+            let mut p = frame_position_world(&model, &data, f);
+            if names[i] == "RTOE" {
+                p.z += 0.03;
+            }
+            positions.push(p);
+        }
+    }
+    let t = MarkerTargets {
+        names: names.clone(),
+        virtual_names: vec![],
+        missing: vec![],
+        positions,
+        n_frames: n,
+        rate_hz: 100.0,
+    };
+    let rtoe = names.iter().position(|n| n == "RTOE").unwrap();
+    let m = names.len();
+    let fit = |w: &BTreeMap<String, f64>| {
+        let weights = marker_weights(&t, w, "test").unwrap();
+        let s = solve(&model, &t, &weights, IkSettings::default(), "test").unwrap();
+        let others: f64 = (0..n)
+            .flat_map(|k| (0..m).filter(|&i| i != rtoe).map(move |i| k * m + i))
+            .map(|r| s.trajectory.residuals[r].norm())
+            .fold(0.0, f64::max);
+        (others, s.trajectory.residuals[rtoe].norm())
+    };
+    let (others_1, _) = fit(&BTreeMap::new());
+    let mut zero = BTreeMap::new();
+    zero.insert("RTOE".to_string(), 0.0);
+    let (others_0, rtoe_0) = fit(&zero);
+    eprintln!(
+        "weights: other markers' worst error {others_1:.2e} m (RTOE weight 1) → {others_0:.2e} m (weight 0); RTOE {rtoe_0:.3} m"
+    );
+    assert!(others_1 > 1e-3, "a displaced marker pulls the fit");
+    assert!(others_0 < 1e-8, "with weight 0 it is ignored");
+    assert!((rtoe_0 - 0.03).abs() < 1e-6);
+    let mut bad = BTreeMap::new();
+    bad.insert("NOPE".to_string(), 1.0);
+    assert!(marker_weights(&t, &bad, "test").is_err());
+}
