@@ -481,9 +481,40 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
         std::fs::remove_dir_all(&partial).map_err(|e| io(&partial, e))?;
     }
     std::fs::create_dir_all(&partial).map_err(|e| io(&partial, e))?;
-    for table in &r.tables {
-        table.write_csv(&partial.join(format!("{}.csv", table.name)))?;
-        table.write_parquet(&partial.join(format!("{}.parquet", table.name)))?;
+    // Tables are independent: write them from two threads (CSV formatting and Parquet
+    // encoding are CPU-bound).
+    let next = AtomicUsize::new(0);
+    let first_error: Mutex<Option<PipelineError>> = Mutex::new(None);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(table) = r.tables.get(i / 2) else {
+                        break;
+                    };
+                    let res = if i % 2 == 0 {
+                        write_in_folder(&partial.join(format!("{}.csv", table.name)), |f, p| {
+                            table.write_csv_to(f, p)
+                        })
+                    } else {
+                        write_in_folder(&partial.join(format!("{}.parquet", table.name)), |f, p| {
+                            table.write_parquet_to(f, p)
+                        })
+                    };
+                    if let Err(e) = res {
+                        first_error
+                            .lock()
+                            .expect("no poisoned lock")
+                            .get_or_insert(e.into());
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().expect("no poisoned lock") {
+        let _ = std::fs::remove_dir_all(&partial);
+        return Err(e);
     }
     for f in &r.opensim {
         crate::table::write_mot(
@@ -513,6 +544,19 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
         std::fs::rename(&partial, &final_dir).map_err(|e| io(&final_dir, e))?;
     }
     Ok(())
+}
+
+/// Create `path` (inside a `.partial` folder, so no per-file rename is needed) and
+/// write it with `body`.
+fn write_in_folder(
+    path: &Path,
+    body: impl FnOnce(&mut std::fs::File, &Path) -> Result<(), crate::table::TableError>,
+) -> Result<(), crate::table::TableError> {
+    let mut f = std::fs::File::create(path).map_err(|source| crate::table::TableError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    body(&mut f, path)
 }
 
 fn write_provenance(

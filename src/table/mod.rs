@@ -71,14 +71,6 @@ impl Column {
             Column::Str(v) => v.len(),
         }
     }
-    fn field(&self, r: usize) -> String {
-        match self {
-            Column::F64(v) if v[r].is_finite() => format!("{}", v[r]),
-            Column::F64(_) => String::new(),
-            Column::I64(v) => v[r].to_string(),
-            Column::Str(v) => v[r].clone(),
-        }
-    }
 }
 
 /// A named tidy table.
@@ -147,46 +139,110 @@ impl Table {
     }
 
     /// Write as CSV (header row, NaN as empty field), atomically.
+    ///
+    /// RFC 4180: text fields are quoted only when they hold a comma, a quote or a
+    /// line break (quotes doubled); floats in their shortest round-trip form (ryu).
+    /// Rows are formatted into a reused buffer, so nothing is allocated per field.
     pub fn write_csv(&self, path: &Path) -> Result<(), TableError> {
+        atomic_write(path, |file| self.write_csv_to(file, path))
+    }
+
+    /// Write as CSV into `file` (named `path` in errors), not atomically: for callers
+    /// that commit a whole folder at once.
+    pub fn write_csv_to(
+        &self,
+        file: &mut impl std::io::Write,
+        path: &Path,
+    ) -> Result<(), TableError> {
         self.validate()?;
-        atomic_write(path, |file| {
-            let mut w = csv::Writer::from_writer(file);
-            let err = |source| TableError::Csv {
+        {
+            let io = |source| TableError::Io {
                 path: path.display().to_string(),
                 source,
             };
-            w.write_record(&self.names).map_err(err)?;
-            let mut rec = Vec::with_capacity(self.columns.len());
-            for r in 0..self.n_rows() {
-                rec.clear();
-                rec.extend(self.columns.iter().map(|c| c.field(r)));
-                w.write_record(&rec).map_err(err)?;
+            let mut out: Vec<u8> = Vec::with_capacity(1 << 17);
+            for (i, name) in self.names.iter().enumerate() {
+                if i > 0 {
+                    out.push(b',');
+                }
+                push_text(&mut out, name);
             }
-            w.flush().map_err(|source| TableError::Io {
-                path: path.display().to_string(),
-                source,
-            })
-        })
+            out.push(b'\n');
+            let mut fbuf = ryu::Buffer::new();
+            let mut ibuf = itoa::Buffer::new();
+            for r in 0..self.n_rows() {
+                for (i, c) in self.columns.iter().enumerate() {
+                    if i > 0 {
+                        out.push(b',');
+                    }
+                    match c {
+                        Column::F64(v) if v[r].is_finite() => {
+                            out.extend_from_slice(fbuf.format_finite(v[r]).as_bytes())
+                        }
+                        Column::F64(_) => {}
+                        Column::I64(v) => out.extend_from_slice(ibuf.format(v[r]).as_bytes()),
+                        Column::Str(v) => push_text(&mut out, &v[r]),
+                    }
+                }
+                out.push(b'\n');
+                if out.len() >= 1 << 16 {
+                    file.write_all(&out).map_err(io)?;
+                    out.clear();
+                }
+            }
+            file.write_all(&out).map_err(io)
+        }
+    }
+}
+
+/// Append a CSV text field, quoted when needed.
+fn push_text(out: &mut Vec<u8>, s: &str) {
+    if s.bytes().any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r')) {
+        out.push(b'"');
+        for b in s.bytes() {
+            if b == b'"' {
+                out.push(b'"');
+            }
+            out.push(b);
+        }
+        out.push(b'"');
+    } else {
+        out.extend_from_slice(s.as_bytes());
     }
 }
 
 impl Table {
-    /// Write as Parquet (zstd-compressed), atomically, with the same schema
+    /// Write as Parquet (Snappy-compressed, chosen for write speed), atomically, with the same schema
     /// as [`Table::write_csv`]: `F64` → Float64 (NaN kept as NaN, never null), `I64` →
     /// Int64, `Str` → UTF-8 string.
     pub fn write_parquet(&self, path: &Path) -> Result<(), TableError> {
+        atomic_write(path, |file| self.write_parquet_to(file, path))
+    }
+
+    /// Write as Parquet into `file` (named `path` in errors), not atomically.
+    pub fn write_parquet_to(
+        &self,
+        file: &mut std::fs::File,
+        path: &Path,
+    ) -> Result<(), TableError> {
         self.validate()?;
         let err = |source| TableError::ParquetWrite {
             path: path.display().to_string(),
             source,
         };
         let mut df = self.to_polars().map_err(err)?;
-        atomic_write(path, |file| {
-            polars::prelude::ParquetWriter::new(file)
-                .set_parallel(false)
-                .finish(&mut df)
-                .map(|_| ())
-                .map_err(err)
+        // Buffered: the encoder issues many small writes (one per page and header).
+        let mut buf = std::io::BufWriter::with_capacity(1 << 17, file);
+        polars::prelude::ParquetWriter::new(&mut buf)
+            .with_compression(polars::prelude::ParquetCompression::Snappy)
+            .set_parallel(false)
+            .finish(&mut df)
+            .map(|_| ())
+            .map_err(err)?;
+        use std::io::Write;
+        buf.flush().map_err(|source| TableError::Io {
+            path: path.display().to_string(),
+            source,
         })
     }
 

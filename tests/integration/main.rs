@@ -19,3 +19,4 @@ mod pipeline;
 mod signal;
 mod tables;
 mod util;
+mod validation_id;
