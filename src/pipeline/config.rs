@@ -129,6 +129,42 @@ pub struct ResidualStage {
     pub max_moment_nm: f64,
 }
 
+/// `[phases]`: sit-to-stand phase detection (seed 001 §2.2), used by the STS report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseStage {
+    /// Seat vertical force below which the seat is unloaded: seat-off (N).
+    #[serde(default = "default_seat_off")]
+    pub seat_off_fz_n: f64,
+    /// Whole-body COM speed below which the subject is in equilibrium (m/s): the end
+    /// of the initial seated phase and the start of final standing.
+    #[serde(default = "default_quiet_speed")]
+    pub quiet_com_speed_m_s: f64,
+    /// Minimum duration of a detected phase (s); shorter excursions are ignored.
+    #[serde(default = "default_min_phase")]
+    pub min_phase_s: f64,
+}
+
+fn default_seat_off() -> f64 {
+    20.0
+}
+fn default_quiet_speed() -> f64 {
+    0.05
+}
+fn default_min_phase() -> f64 {
+    0.1
+}
+
+impl Default for PhaseStage {
+    fn default() -> Self {
+        PhaseStage {
+            seat_off_fz_n: default_seat_off(),
+            quiet_com_speed_m_s: default_quiet_speed(),
+            min_phase_s: default_min_phase(),
+        }
+    }
+}
+
 /// A whole pipeline file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -147,6 +183,9 @@ pub struct PipelineConfig {
     pub forces: ForceStage,
     /// Residual thresholds.
     pub residuals: ResidualStage,
+    /// Phase detection (sit-to-stand).
+    #[serde(default)]
+    pub phases: PhaseStage,
 }
 
 /// A resolved pipeline: its configuration, where it came from and the hash of its
@@ -209,6 +248,10 @@ impl PipelineConfig {
                     "ik.weights.{m} = {w}: weights must be finite and ≥ 0"
                 ));
             }
+        }
+        let ph = &self.phases;
+        if !(ph.seat_off_fz_n > 0.0 && ph.quiet_com_speed_m_s > 0.0 && ph.min_phase_s >= 0.0) {
+            return bad("phases thresholds must be > 0 (min_phase_s ≥ 0)".into());
         }
         if !(self.residuals.max_force_n > 0.0 && self.residuals.max_moment_nm > 0.0) {
             return bad("residuals thresholds must be > 0".into());
