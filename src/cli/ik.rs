@@ -16,7 +16,7 @@ use crate::pipeline::TrialId;
 use crate::pipeline::ik::{kinematics_table, marker_fit_table, mot_columns};
 use crate::pipeline::kinematics::{
     CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives,
-    filter_coordinates, marker_weights, solve,
+    filter_coordinates, fit_summary, marker_weights, solve,
 };
 use crate::pipeline::markers::{filter_targets, marker_targets, residual_cutoff};
 use crate::table::write_mot;
@@ -242,8 +242,6 @@ pub fn run(args: IkArgs) -> Result<()> {
             .collect::<Vec<_>>()
     };
     let rms = finite(&q.rms_per_frame);
-    let mx = finite(&q.max_per_frame);
-    let gre = finite(&q.global_relative_error_pct);
     let mean = |v: &[f64]| {
         if v.is_empty() {
             f64::NAN
@@ -252,28 +250,7 @@ pub fn run(args: IkArgs) -> Result<()> {
         }
     };
     let peak = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
-    let per_marker: serde_json::Map<String, serde_json::Value> = used
-        .iter()
-        .zip(&q.mean_per_marker)
-        .map(|(n, e)| (n.clone(), serde_json::json!(e)))
-        .collect();
-    // Mean marker error per segment (markers grouped by the body carrying them).
-    let mut seg: std::collections::BTreeMap<String, (f64, usize)> =
-        std::collections::BTreeMap::new();
-    for (name, e) in used.iter().zip(&q.mean_per_marker) {
-        if e.is_finite() {
-            let f = model.frame_index(name).expect("model frame");
-            let body = model.bodies()[model.frames()[f].body].name.clone();
-            let entry = seg.entry(body).or_insert((0.0, 0));
-            entry.0 += e;
-            entry.1 += 1;
-        }
-    }
-    let per_segment: serde_json::Map<String, serde_json::Value> = seg
-        .iter()
-        .map(|(b, (s, c))| (b.clone(), serde_json::json!(s / *c as f64)))
-        .collect();
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "biodyn_version": env!("CARGO_PKG_VERSION"),
         "input": args.markers.display().to_string(),
         "model": model.name(),
@@ -286,16 +263,14 @@ pub fn run(args: IkArgs) -> Result<()> {
         "markers_used": used,
         "markers_missing_from_file": missing,
         "calibration": calibrated.record,
-        "failed_frames": q.failed_frames,
-        "mean_abs_error_per_direction_m": q.mean_abs_per_direction,
-        "rms_error_m": {"mean": mean(&rms), "max": peak(&rms)},
-        "max_marker_error_m": {"mean": mean(&mx), "max": peak(&mx)},
-        "global_relative_error_pct": {"mean": mean(&gre), "max": peak(&gre)},
-        "mean_error_per_marker_m": per_marker,
-        "mean_error_per_segment_m": per_segment,
         "solve_seconds": solve_s,
         "frames_per_second": n as f64 / solve_s,
     });
+    if let (Some(obj), serde_json::Value::Object(fit)) =
+        (summary.as_object_mut(), fit_summary(&model, &used, &traj))
+    {
+        obj.extend(fit);
+    }
     crate::table::atomic_write(&files[3], |f| {
         use std::io::Write;
         f.write_all(

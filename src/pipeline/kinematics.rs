@@ -113,8 +113,10 @@ pub fn calibrate(
         );
         model = calibrated;
     }
-    match opts.markers {
-        MarkerCalibrationSource::None => {}
+    // The static trial's mean pose, or the whole motion.
+    let (from, marker_targets): (&str, Option<Vec<Vector3<f64>>>) = match opts.markers {
+        MarkerCalibrationSource::None => ("none", None),
+        MarkerCalibrationSource::Motion => ("motion", Some(motion.positions.clone())),
         MarkerCalibrationSource::Static(st) => {
             let mean = mean_frame(&st.positions, st.n_markers());
             let present = mean
@@ -131,31 +133,21 @@ pub fn calibrate(
                     ),
                 ));
             }
-            let c = calibrate_markers(&model, &refs, &mean, 30, opts.anchor);
-            log.push(format!(
-                "static calibration: RMS {:.1} mm → {:.1} mm",
-                1e3 * c.rms_history[0],
-                1e3 * c.rms_history.last().copied().unwrap_or(f64::NAN)
-            ));
-            record.insert(
-                "markers".into(),
-                serde_json::json!({"from": "static", "anchor": opts.anchor, "rms_history_m": c.rms_history}),
-            );
-            model = c.model;
+            ("static", Some(mean))
         }
-        MarkerCalibrationSource::Motion => {
-            let c = calibrate_markers(&model, &refs, &motion.positions, 30, opts.anchor);
-            log.push(format!(
-                "calibration on the motion: mean RMS {:.1} mm → {:.1} mm",
-                1e3 * c.rms_history[0],
-                1e3 * c.rms_history.last().copied().unwrap_or(f64::NAN)
-            ));
-            record.insert(
-                "markers".into(),
-                serde_json::json!({"from": "motion", "anchor": opts.anchor, "rms_history_m": c.rms_history}),
-            );
-            model = c.model;
-        }
+    };
+    if let Some(targets) = marker_targets {
+        let c = calibrate_markers(&model, &refs, &targets, 30, opts.anchor);
+        log.push(format!(
+            "marker calibration ({from}): RMS {:.1} mm → {:.1} mm",
+            1e3 * c.rms_history[0],
+            1e3 * c.rms_history.last().copied().unwrap_or(f64::NAN)
+        ));
+        record.insert(
+            "markers".into(),
+            serde_json::json!({"from": from, "anchor": opts.anchor, "rms_history_m": c.rms_history}),
+        );
+        model = c.model;
     }
     Ok(Calibrated {
         model,
@@ -310,4 +302,62 @@ pub fn derivatives(
     rate_hz: f64,
 ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
     tangent_derivatives(model, q, valid, 1.0 / rate_hz)
+}
+
+/// Fit-quality record of a solved trajectory (seed 001 and OpenSim measures): mean
+/// absolute error per direction, RMS / max marker error (mean over frames and worst
+/// frame), global relative error (%), mean error per marker and per segment, and the
+/// OpenSim checklist flags (RMS < 2 cm, max < 4 cm).
+pub fn fit_summary(model: &Model, names: &[String], traj: &IkTrajectory) -> serde_json::Value {
+    let q = traj.quality();
+    let finite = |v: &[f64]| {
+        v.iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect::<Vec<_>>()
+    };
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let peak = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
+    let rms = finite(&q.rms_per_frame);
+    let mx = finite(&q.max_per_frame);
+    let gre = finite(&q.global_relative_error_pct);
+    let per_marker: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .zip(&q.mean_per_marker)
+        .map(|(n, e)| (n.clone(), serde_json::json!(e)))
+        .collect();
+    // Mean marker error per segment (markers grouped by the body carrying them).
+    let mut seg: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for (name, e) in names.iter().zip(&q.mean_per_marker) {
+        if e.is_finite() {
+            let f = model
+                .frame_index(name)
+                .expect("IK markers are model frames");
+            let body = model.bodies()[model.frames()[f].body].name.clone();
+            let entry = seg.entry(body).or_insert((0.0, 0));
+            entry.0 += e;
+            entry.1 += 1;
+        }
+    }
+    let per_segment: serde_json::Map<String, serde_json::Value> = seg
+        .iter()
+        .map(|(b, (s, c))| (b.clone(), serde_json::json!(s / *c as f64)))
+        .collect();
+    serde_json::json!({
+        "failed_frames": q.failed_frames,
+        "mean_abs_error_per_direction_m": q.mean_abs_per_direction,
+        "rms_error_m": {"mean": mean(&rms), "max": peak(&rms)},
+        "max_marker_error_m": {"mean": mean(&mx), "max": peak(&mx)},
+        "global_relative_error_pct": {"mean": mean(&gre), "max": peak(&gre)},
+        "mean_error_per_marker_m": per_marker,
+        "mean_error_per_segment_m": per_segment,
+        "opensim_rms_below_2cm": peak(&rms) < 0.02,
+        "opensim_max_below_4cm": peak(&mx) < 0.04,
+    })
 }

@@ -15,7 +15,7 @@ use super::error::{PipelineError, Stage};
 use super::ik::{kinematics_table, marker_fit_table, mot_columns};
 use super::kinematics::{
     CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives,
-    filter_coordinates, marker_weights, solve,
+    filter_coordinates, fit_summary, marker_weights, solve,
 };
 use super::loads_tables::{
     com_table, cop_table, joint_loads_table, loads_sto_columns, residuals_table,
@@ -388,38 +388,13 @@ fn summarise(
     cfg: &PipelineConfig,
     p: SummaryParams,
 ) -> serde_json::Value {
-    let q = traj.quality();
     let finite = |v: &[f64]| {
         v.iter()
             .copied()
             .filter(|x| x.is_finite())
             .collect::<Vec<_>>()
     };
-    let mean = |v: &[f64]| {
-        if v.is_empty() {
-            f64::NAN
-        } else {
-            v.iter().sum::<f64>() / v.len() as f64
-        }
-    };
     let peak = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
-    let rms = finite(&q.rms_per_frame);
-    let mx = finite(&q.max_per_frame);
-    let gre = finite(&q.global_relative_error_pct);
-    let mut seg: BTreeMap<String, (f64, usize)> = BTreeMap::new();
-    for (name, e) in targets.names.iter().zip(&q.mean_per_marker) {
-        if e.is_finite() {
-            let f = model.frame_index(name).expect("model frame");
-            let body = model.bodies()[model.frames()[f].body].name.clone();
-            let entry = seg.entry(body).or_insert((0.0, 0));
-            entry.0 += e;
-            entry.1 += 1;
-        }
-    }
-    let per_segment: serde_json::Map<String, serde_json::Value> = seg
-        .iter()
-        .map(|(b, (s, c))| (b.clone(), serde_json::json!(s / *c as f64)))
-        .collect();
     let fres: Vec<f64> = finite(&d.residual.iter().map(|r| r.0.norm()).collect::<Vec<_>>());
     let mres: Vec<f64> = finite(&d.residual.iter().map(|r| r.1.norm()).collect::<Vec<_>>());
     let (pf, pm) = (peak(&fres), peak(&mres));
@@ -457,16 +432,8 @@ fn summarise(
         "filter_applied_to": cfg.markers.filter,
         "force_cutoff_hz": p.force_cutoff,
         "calibration": p.calibration,
-        "failed_frames": q.failed_frames,
-        "fit": {
-            "mean_abs_error_per_direction_m": q.mean_abs_per_direction,
-            "rms_error_m": {"mean": mean(&rms), "max": peak(&rms)},
-            "max_marker_error_m": {"mean": mean(&mx), "max": peak(&mx)},
-            "global_relative_error_pct": {"mean": mean(&gre), "max": peak(&gre)},
-            "mean_error_per_segment_m": per_segment,
-            "opensim_rms_below_2cm": peak(&rms) < 0.02,
-            "opensim_max_below_4cm": peak(&mx) < 0.04,
-        },
+        "failed_frames": traj.quality().failed_frames,
+        "fit": fit_summary(model, &targets.names, traj),
         "plates": plates_json,
         "residual": {
             "peak_force_n": pf,
