@@ -1,26 +1,58 @@
-//! Real-data inverse-dynamics validation (docs/validation.md, "Inverse dynamics").
+//! Inverse dynamics on real recordings against two independent implementations
+//! (docs/validation.md, "Inverse dynamics on real recordings"):
 //!
-//! EXPLORATION VERSION (to be replaced).
+//! * vaila sit-to-stand (Vicon Nexus, child, both feet on plate 3): biodyn's left hip,
+//!   knee and ankle sagittal moments against the Plug-in Gait moments stored in the C3D;
+//! * OpenSim subject01 walking: biodyn's ankle, knee and hip flexion/extension moments
+//!   (both sides) against OpenSim's ID tool result (`inverse_dynamics.sto`).
+//!
+//! Each test builds a session folder in a temporary directory (absolute paths into
+//! `../shared`), runs the session pipeline through the library (`plan` + `run`), reads
+//! the written `joint_loads.parquet` back and prints correlation, RMS difference and
+//! peaks. The thresholds are the measured values with a margin, so a change in any
+//! stage (markers, calibration, IK, derivatives, contacts, RNEA, tables) that moves the
+//! moments is caught. For subject01 it also prints diagnostics (biodyn's moment on
+//! OpenSim's own joint axes, segment inclinations against OpenSim's IK, residual forces)
+//! and unchecked sensitivity runs (other marker calibrations, unit weights).
+//!
+//! Conventions established here (see the docs for the evidence):
+//! * biodyn's segment axes are x forward, y left, z up in the reference pose; `my` in
+//!   `child` axes is the sagittal moment the parent exerts on the child about the
+//!   child's medio-lateral axis. +my flexes the hip backwards (extensor), flexes the knee
+//!   (flexor) and lowers the toes (plantarflexor).
+//! * Plug-in Gait `L*Moment` X is the sagittal moment in the distal segment's axes,
+//!   extensor (hip, knee) and plantarflexor (ankle) positive, in N·mm per kg of body
+//!   mass although `POINT:MOMENT_UNITS` says `Nmm`: PiG hip X = +my, knee X = −my,
+//!   ankle X = +my (child axes) / mass / 1000.
+//! * OpenSim's generalised forces act about the coordinate axes, which point to the
+//!   subject's right (−y in biodyn): hip flexion, knee extension and ankle dorsiflexion
+//!   positive = −my (child axes) for every joint and both sides.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use biodyn::forceplate::PlateOptions;
-use biodyn::io::mot::read_mot;
+use biodyn::io::mot::{MotTable, read_mot};
 use biodyn::io::read_trial;
+use biodyn::pipeline::markers::up_axis_rotation;
 use biodyn::pipeline::runner::{RunOptions, plan, run};
 use biodyn::table::{Column, Table};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("biodyn-valid-{tag}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("biodyn-valid-id-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
 fn col<'t>(t: &'t Table, name: &str) -> &'t Column {
-    &t.columns[t.names.iter().position(|n| n == name).unwrap()]
+    let i = t.names.iter().position(|n| n == name);
+    &t.columns[i.unwrap_or_else(|| panic!("table {} has no column {name}", t.name))]
 }
 
 fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
@@ -44,26 +76,45 @@ fn i64s<'t>(t: &'t Table, name: &str) -> &'t [i64] {
     }
 }
 
-/// One component of a joint load by frame: `(time_s, value)` per frame index.
-fn load_series(t: &Table, joint: &str, axes: &str, comp: &str) -> Vec<(f64, f64)> {
-    let (frame, time) = (i64s(t, "frame"), f64s(t, "time_s"));
+/// Value column `comp` of `joint_loads` for one joint and axes, indexed by frame
+/// (NaN for frames without a row).
+fn load_component(t: &Table, joint: &str, axes: &str, comp: &str) -> Vec<f64> {
+    let frame = i64s(t, "frame");
     let (j, e, v) = (strs(t, "joint"), strs(t, "expressed_in"), f64s(t, comp));
-    let n = frame.iter().copied().max().unwrap_or(-1) + 1;
-    let mut out = vec![(f64::NAN, f64::NAN); n as usize];
+    let n = frame.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut out = vec![f64::NAN; n];
     for i in 0..frame.len() {
         if j[i] == joint && e[i] == axes {
-            out[frame[i] as usize] = (time[i], v[i]);
+            out[frame[i] as usize] = v[i];
         }
     }
+    assert!(
+        out.iter().any(|x| x.is_finite()),
+        "no {joint}/{axes}/{comp} values"
+    );
     out
 }
 
-/// Agreement of `a` (biodyn) with `b` (reference) over the frames where both are finite.
+fn load_vec(t: &Table, joint: &str, axes: &str, what: &str) -> Vec<Vector3<f64>> {
+    let c = |a: &str| load_component(t, joint, axes, &format!("{what}{a}"));
+    let (x, y, z) = (c("x"), c("y"), c("z"));
+    (0..x.len())
+        .map(|k| Vector3::new(x[k], y[k], z[k]))
+        .collect()
+}
+
+fn scaled(v: &[f64], s: f64) -> Vec<f64> {
+    v.iter().map(|x| s * x).collect()
+}
+
+/// Agreement of `a` (biodyn) with `b` (reference) over the samples where both are
+/// finite: Pearson r, RMS difference, peaks, and the least-squares scale a ≈ s·b.
 #[derive(Debug, Clone, Copy)]
 struct Agreement {
     n: usize,
     r: f64,
     rms: f64,
+    scale: f64,
     a_max: f64,
     a_min: f64,
     b_max: f64,
@@ -71,40 +122,44 @@ struct Agreement {
 }
 
 fn agreement(a: &[f64], b: &[f64]) -> Agreement {
-    let pairs: Vec<(f64, f64)> = a
+    assert_eq!(a.len(), b.len());
+    let p: Vec<(f64, f64)> = a
         .iter()
         .zip(b)
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .map(|(x, y)| (*x, *y))
         .collect();
-    let n = pairs.len();
+    let n = p.len();
+    assert!(n >= 10, "only {n} comparable samples");
     let nf = n as f64;
-    let (ma, mb) = (
-        pairs.iter().map(|p| p.0).sum::<f64>() / nf,
-        pairs.iter().map(|p| p.1).sum::<f64>() / nf,
-    );
-    let (mut sab, mut saa, mut sbb, mut sd) = (0.0, 0.0, 0.0, 0.0);
-    for (x, y) in &pairs {
+    let ma = p.iter().map(|q| q.0).sum::<f64>() / nf;
+    let mb = p.iter().map(|q| q.1).sum::<f64>() / nf;
+    let (mut sab, mut saa, mut sbb, mut sd, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (x, y) in &p {
         sab += (x - ma) * (y - mb);
         saa += (x - ma) * (x - ma);
         sbb += (y - mb) * (y - mb);
         sd += (x - y) * (x - y);
+        sxy += x * y;
+        syy += y * y;
     }
-    let fold =
-        |it: &mut dyn Iterator<Item = f64>, f: fn(f64, f64) -> f64, init: f64| it.fold(init, f);
+    let max = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::NEG_INFINITY, f64::max);
+    let min = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
     Agreement {
         n,
         r: sab / (saa * sbb).sqrt(),
         rms: (sd / nf).sqrt(),
-        a_max: fold(&mut pairs.iter().map(|p| p.0), f64::max, f64::NEG_INFINITY),
-        a_min: fold(&mut pairs.iter().map(|p| p.0), f64::min, f64::INFINITY),
-        b_max: fold(&mut pairs.iter().map(|p| p.1), f64::max, f64::NEG_INFINITY),
-        b_min: fold(&mut pairs.iter().map(|p| p.1), f64::min, f64::INFINITY),
+        scale: sxy / syy,
+        a_max: max(&mut p.iter().map(|q| q.0)),
+        a_min: min(&mut p.iter().map(|q| q.0)),
+        b_max: max(&mut p.iter().map(|q| q.1)),
+        b_min: min(&mut p.iter().map(|q| q.1)),
     }
 }
 
-fn run_session(dir: &Path, out: &Path) {
-    let p = plan(dir, Some(out)).unwrap_or_else(|e| panic!("plan: {e}"));
+fn run_session(dir: &Path, out: &Path) -> f64 {
+    let t0 = Instant::now();
+    let p = plan(dir, Some(out)).unwrap_or_else(|e| panic!("plan {}: {e}", dir.display()));
     let rep = run(
         &p,
         &RunOptions {
@@ -112,179 +167,283 @@ fn run_session(dir: &Path, out: &Path) {
             progress: false,
         },
     )
-    .unwrap_or_else(|e| panic!("run: {e}"));
+    .unwrap_or_else(|e| panic!("run {}: {e}", dir.display()));
     for t in &rep.trials {
-        assert!(t.result.is_ok(), "{}: {:?}", t.name, t.result);
-        for n in &t.notes {
-            println!("  {}: {n}", t.name);
+        match &t.result {
+            Ok(failed) => assert!(
+                failed.is_empty(),
+                "{}: IK failed on frames {failed:?}",
+                t.name
+            ),
+            Err(e) => panic!("{}: {e}", t.name),
         }
     }
+    t0.elapsed().as_secs_f64()
 }
 
-const VAILA_MASS: f64 = 14.5;
+fn trial_loads(out: &Path, trial: &str) -> Table {
+    Table::read_parquet(&out.join(trial).join("joint_loads.parquet")).unwrap()
+}
 
-fn vaila_session(shared: &Path, tag: &str, pipe_extra: &[(&str, &str)]) -> PathBuf {
-    let dir = tmpdir(tag);
-    let v = shared.join("data/real/vaila-sit-to-stand");
+// ---------------------------------------------------------------------------------
+// vaila sit-to-stand vs Plug-in Gait
+// ---------------------------------------------------------------------------------
+
+const VAILA_MASS_KG: f64 = 14.5;
+
+/// `biodyn run` session for both vaila trials: sts13pig with Nexus's joint centres,
+/// markers and segment lengths calibrated on each motion, 6 Hz markers and plates,
+/// plate 3 (both feet) on the left foot as Nexus assigned it.
+fn vaila_session(shared: &Path) -> PathBuf {
+    let dir = tmpdir("vaila");
+    let data = shared.join("data/real/vaila-sit-to-stand");
     let mut s = format!(
-        "pipeline = \"pipe.toml\"\n[subject]\nid = \"LC05\"\nmass_kg = {VAILA_MASS}\nheight_m = 1.03\nsex = \"female\"\n[model]\nname = \"sts13pig\"\n"
+        "pipeline = \"sts_vaila.toml\"\n[subject]\nid = \"LC05\"\nmass_kg = {VAILA_MASS_KG}\nheight_m = 1.03\nsex = \"female\"\n[model]\nname = \"sts13pig\"\n"
     );
     for t in ["sts_trial4_LC05.c3d", "sts_trial5_LC05.c3d"] {
         s += &format!(
             "[[trial]]\nfile = \"{}\"\ncondition = \"sts\"\n",
-            v.join(t).display()
+            data.join(t).display()
         );
     }
     s += "[[plate]]\nnumber = 3\nbody = \"foot_l\"\n";
     std::fs::write(dir.join("session.toml"), s).unwrap();
-    let mut pipe =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/sts.toml"))
-            .unwrap()
-            .replace("name = \"sts\"", "name = \"sts-vaila\"")
-            .replace("markers = \"static\"", "markers = \"motion\"")
-            .replace("segment_lengths = false", "segment_lengths = true");
-    for (a, b) in pipe_extra {
-        pipe = pipe.replace(a, b);
-    }
-    std::fs::write(dir.join("pipe.toml"), pipe).unwrap();
+    let sts = std::fs::read_to_string(repo().join("pipelines/sts.toml")).unwrap();
+    let pipe = sts
+        .replace("name = \"sts\"", "name = \"sts-vaila\"")
+        .replace("markers = \"static\"", "markers = \"motion\"")
+        .replace("segment_lengths = false", "segment_lengths = true");
+    assert!(
+        pipe.contains("markers = \"motion\"")
+            && pipe.contains("segment_lengths = true")
+            && pipe.matches("cutoff_hz = 6.0").count() == 2,
+        "pipelines/sts.toml changed: update this test's edits"
+    );
+    std::fs::write(dir.join("sts_vaila.toml"), pipe).unwrap();
     dir
 }
 
+/// Per trial and joint: minimum r and maximum RMS difference (N·m) accepted, from the
+/// measured values (docs/validation.md) with a margin.
+const VAILA_LIMITS: [(&str, &str, f64, f64); 6] = [
+    ("sts_trial4_LC05", "hip_l", 0.98, 3.8),
+    ("sts_trial4_LC05", "knee_l", 0.98, 1.5),
+    ("sts_trial4_LC05", "ankle_l", 0.98, 0.7),
+    ("sts_trial5_LC05", "hip_l", 0.98, 1.6),
+    ("sts_trial5_LC05", "knee_l", 0.97, 1.2),
+    ("sts_trial5_LC05", "ankle_l", 0.97, 1.0),
+];
+
 #[test]
-fn explore_vaila() {
+fn vaila_sit_to_stand_sagittal_moments_match_plug_in_gait() {
     let Some(shared) = crate::util::shared_dir() else {
         return;
     };
     let t0 = Instant::now();
-    for (tag, extra) in [
-        ("vaila", vec![]),
-        ("vaila-anchor", vec![("anchor = false", "anchor = true")]),
-    ] {
-        println!("=== {tag}");
-        let dir = vaila_session(&shared, tag, &extra);
-        let out = dir.join("out");
-        run_session(&dir, &out);
-        for trial in ["sts_trial4_LC05", "sts_trial5_LC05"] {
-            let t = Table::read_parquet(&out.join(trial).join("joint_loads.parquet")).unwrap();
-            let rec = read_trial(
-                shared
-                    .join("data/real/vaila-sit-to-stand")
-                    .join(format!("{trial}.c3d")),
-            )
+    let mut failures = Vec::new();
+    let dir = vaila_session(&shared);
+    let out = dir.join("out");
+    let run_s = run_session(&dir, &out);
+    println!(
+        "vaila sit-to-stand vs Plug-in Gait (left side, sagittal, N·m; PiG N·mm/kg × 14.5 / 1000)"
+    );
+    println!(
+        "{:16} {:8} {:>4} {:>6} {:>7} {:>9} {:>6} {:>16} {:>16} {:>8}",
+        "trial",
+        "joint",
+        "n",
+        "r",
+        "RMS",
+        "RMS/kg",
+        "scale",
+        "biodyn min/max",
+        "PiG min/max",
+        "r prox.",
+    );
+    for trial in ["sts_trial4_LC05", "sts_trial5_LC05"] {
+        let loads = trial_loads(&out, trial);
+        let rec = read_trial(
+            shared
+                .join("data/real/vaila-sit-to-stand")
+                .join(format!("{trial}.c3d")),
+        )
+        .unwrap();
+        let mo = &rec.model_outputs;
+        let n = rec.markers.n_frames;
+        let pig = |label: &str| -> Vec<Vector3<f64>> {
+            let i = mo
+                .index(label)
+                .unwrap_or_else(|| panic!("{trial}: no {label}"));
+            assert_eq!(mo.units[i], "Nmm", "{label}: POINT:MOMENT_UNITS");
+            (0..n)
+                .map(|k| mo.get(k, i).unwrap_or(Vector3::repeat(f64::NAN)))
+                .collect()
+        };
+        // Units: the quasi-static ankle moment straight from plate 3 and Nexus's own
+        // ankle centre (foot weight and inertia, < 0.1 N·m here, neglected) — no biodyn
+        // model involved. Its magnitude, axis-free, over |PiG| / 1000.
+        let w = rec
+            .plate_wrenches_at_frames(2, &PlateOptions::default())
             .unwrap();
-            let mo = &rec.model_outputs;
-            // direct ankle
-            let w = rec
-                .plate_wrenches_at_frames(2, &PlateOptions::default())
-                .unwrap();
-            let ajc = rec.markers.index("LAJC").expect("LAJC");
-            let (la, ra) = (
-                rec.markers.index("LASI").unwrap(),
-                rec.markers.index("RASI").unwrap(),
-            );
-            let n = rec.markers.n_frames;
-            let mut direct = vec![f64::NAN; n];
-            for k in 0..n.min(w.len()) {
-                let (Some(a), Some(l), Some(r)) = (
-                    rec.markers.get(k, ajc),
-                    rec.markers.get(k, la),
-                    rec.markers.get(k, ra),
-                ) else {
-                    continue;
-                };
-                let mut e = l - r;
-                e.z = 0.0;
-                let e = e.normalize();
-                let m_about = w.moment[k] + (w.centre - a).cross(&w.force[k]);
-                direct[k] = -m_about.dot(&e);
-            }
+        let ajc = rec.markers.index("LAJC").expect("LAJC in the file");
+        let pig_ankle = pig("LAnkleMoment");
+        let mut ratios: Vec<f64> = (0..n.min(w.len()))
+            .filter(|&k| w.force[k].z > 50.0)
+            .filter_map(|k| {
+                let a = rec.markers.get(k, ajc)?;
+                let m = w.moment[k] + (w.centre - a).cross(&w.force[k]);
+                let p = pig_ankle[k].norm() / 1000.0;
+                (p.is_finite() && p > 0.05).then(|| m.norm() / p)
+            })
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        assert!(ratios.len() > 40, "{trial}: {} loaded frames", ratios.len());
+        let median = ratios[ratios.len() / 2];
+        println!(
+            "{trial}: |M_ankle| from plate 3 and LAJC / (|LAnkleMoment| / 1000) = {median:.2} (median over {} frames; body mass {VAILA_MASS_KG} kg)",
+            ratios.len()
+        );
+        assert!(
+            (median / VAILA_MASS_KG - 1.0).abs() < 0.1,
+            "PiG moments are not N·mm/kg: ratio {median:.2}"
+        );
+        for (label, joint, sign) in [
+            ("LHipMoment", "hip_l", 1.0),
+            ("LKneeMoment", "knee_l", -1.0),
+            ("LAnkleMoment", "ankle_l", 1.0),
+        ] {
+            // PiG X (sagittal) in N·m: N·mm/kg → N·m/kg → N·m.
+            let reference: Vec<f64> = pig(label)
+                .iter()
+                .map(|v| v.x / 1000.0 * VAILA_MASS_KG)
+                .collect();
+            let child = scaled(&load_component(&loads, joint, "child", "my"), sign);
+            let parent = scaled(&load_component(&loads, joint, "parent", "my"), sign);
+            let g = agreement(&child, &reference);
+            let gp = agreement(&parent, &reference);
             println!(
-                "{trial}: frames {n}, first_frame {}, units of LAnkleMoment {:?}",
-                rec.first_frame,
-                mo.index("LAnkleMoment").map(|i| mo.units[i].clone())
+                "{trial:16} {joint:8} {:4} {:6.3} {:7.2} {:9.3} {:6.2} {:7.2}/{:7.2}  {:7.2}/{:7.2} {:8.3}",
+                g.n,
+                g.r,
+                g.rms,
+                g.rms / VAILA_MASS_KG,
+                g.scale,
+                g.a_min,
+                g.a_max,
+                g.b_min,
+                g.b_max,
+                gp.r,
             );
-            for (pig, joint) in [
-                ("LHipMoment", "hip_l"),
-                ("LKneeMoment", "knee_l"),
-                ("LAnkleMoment", "ankle_l"),
-            ] {
-                let i = mo.index(pig).unwrap();
-                for c in 0..3 {
-                    let p: Vec<f64> = (0..n)
-                        .map(|k| mo.get(k, i).map(|v| v[c] / 1000.0).unwrap_or(f64::NAN))
-                        .collect();
-                    let mut line = format!("  {pig}[{c}] (N·m/kg?): ");
-                    for axes in ["lab", "parent", "child"] {
-                        for comp in ["mx", "my", "mz"] {
-                            let b: Vec<f64> = load_series(&t, joint, axes, comp)
-                                .iter()
-                                .map(|x| x.1)
-                                .collect();
-                            let g = agreement(&b, &p);
-                            line += &format!("{axes}.{comp} r={:+.2} ", g.r);
-                        }
-                    }
-                    println!("{line}");
-                    if c == 0 {
-                        for (axes, comp) in [("child", "my"), ("parent", "my")] {
-                            let b: Vec<f64> = load_series(&t, joint, axes, comp)
-                                .iter()
-                                .map(|x| x.1)
-                                .collect();
-                            let g = agreement(&b, &p);
-                            println!(
-                                "    vs {axes}.{comp}: r {:+.3}, biodyn {:.2}..{:.2} N·m, PiG {:.3}..{:.3}; ratio of ranges {:.2}",
-                                g.r,
-                                g.a_min,
-                                g.a_max,
-                                g.b_min,
-                                g.b_max,
-                                (g.a_max - g.a_min) / (g.b_max - g.b_min)
-                            );
-                        }
-                        if pig == "LAnkleMoment" {
-                            let g = agreement(&direct, &p);
-                            println!(
-                                "    direct quasi-static ankle vs PiG: r {:+.3}, direct {:.2}..{:.2} N·m, ratio {:.2}",
-                                g.r,
-                                g.a_min,
-                                g.a_max,
-                                (g.a_max - g.a_min) / (g.b_max - g.b_min)
-                            );
-                            let b: Vec<f64> = load_series(&t, joint, "child", "my")
-                                .iter()
-                                .map(|x| x.1)
-                                .collect();
-                            let g = agreement(&b, &direct);
-                            println!(
-                                "    biodyn child.my vs direct: r {:+.3}, rms {:.2}",
-                                g.r, g.rms
-                            );
-                        }
-                    }
-                }
+            let (_, _, r_min, rms_max) = VAILA_LIMITS
+                .iter()
+                .find(|l| l.0 == trial && l.1 == joint)
+                .copied()
+                .unwrap();
+            if g.r < r_min {
+                failures.push(format!("{trial} {joint}: r {:.3} < {r_min}", g.r));
             }
-            let _ = Vector3::<f64>::zeros();
+            if g.rms > rms_max {
+                failures.push(format!("{trial} {joint}: RMS {:.2} N·m > {rms_max}", g.rms));
+            }
+            // Same units and magnitude: biodyn ≈ PiG × 14.5 / 1000 within 20 %.
+            if (g.scale - 1.0).abs() > 0.2 {
+                failures.push(format!("{trial} {joint}: scale {:.2}", g.scale));
+            }
+            // PiG uses the distal segment's axes: at the ankle (large frontal moment,
+            // the combined COP lies medial of the left foot) the shank's axes do not fit.
+            if joint == "ankle_l" && g.r < gp.r + 0.2 {
+                failures.push(format!(
+                    "{trial} ankle: distal r {:.3}, proximal r {:.3}",
+                    g.r, gp.r
+                ));
+            }
         }
     }
-    println!("vaila exploration took {:.1} s", t0.elapsed().as_secs_f64());
+    println!(
+        "vaila: pipeline {run_s:.2} s, whole test {:.2} s",
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
-const OS_WEIGHTS: &str = "[markers]\nweights = { \"Sternum\" = 1.0, \"R.Acromium\" = 0.5, \"L.Acromium\" = 0.5, \"Top.Head\" = 0.1, \"R.ASIS\" = 10.0, \"L.ASIS\" = 10.0, \"V.Sacral\" = 10.0, \"R.Heel\" = 10.0, \"L.Heel\" = 10.0, \"R.Toe.Tip\" = 10.0, \"L.Toe.Tip\" = 10.0, \"R.Bicep\" = 0.0, \"L.Bicep\" = 0.0, \"R.Elbow\" = 0.0, \"L.Elbow\" = 0.0, \"R.Wrist.Med\" = 0.0, \"L.Wrist.Med\" = 0.0, \"R.Wrist.Lat\" = 0.0, \"L.Wrist.Lat\" = 0.0, \"R.Temple\" = 0.0, \"L.Temple\" = 0.0 }\n";
+// ---------------------------------------------------------------------------------
+// OpenSim subject01 walking vs OpenSim ID
+// ---------------------------------------------------------------------------------
 
-fn opensim_session(
-    shared: &Path,
-    tag: &str,
-    calib: &str,
-    force_cut: &str,
-    marker_cut: &str,
-) -> PathBuf {
-    let weighted = tag.contains("-w");
-    let dir = tmpdir(tag);
+/// OpenSim's IK marker weights (`subject01_Setup_IK.xml`); the 10 TRC markers OpenSim
+/// does not use (not in Gait2354) get weight 0.
+const OPENSIM_WEIGHTS: &[(&str, f64)] = &[
+    ("Sternum", 1.0),
+    ("R.Acromium", 0.5),
+    ("L.Acromium", 0.5),
+    ("Top.Head", 0.1),
+    ("R.ASIS", 10.0),
+    ("L.ASIS", 10.0),
+    ("V.Sacral", 10.0),
+    ("R.Heel", 10.0),
+    ("L.Heel", 10.0),
+    ("R.Toe.Tip", 10.0),
+    ("L.Toe.Tip", 10.0),
+    ("R.Bicep", 0.0),
+    ("L.Bicep", 0.0),
+    ("R.Elbow", 0.0),
+    ("L.Elbow", 0.0),
+    ("R.Wrist.Med", 0.0),
+    ("L.Wrist.Med", 0.0),
+    ("R.Wrist.Lat", 0.0),
+    ("L.Wrist.Lat", 0.0),
+    ("R.Temple", 0.0),
+    ("L.Temple", 0.0),
+];
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Filtering {
+    /// The built-in `gait` pipeline: markers and GRF low-passed at 6 Hz.
+    Gait,
+    /// OpenSim's ID setup: coordinates low-passed at 6 Hz, GRF unfiltered.
+    OpenSim,
+}
+
+/// One subject01 run: the marker calibration source (`static`, `none`, `motion`),
+/// OpenSim's marker weights or none, and the filtering.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OpenSimRun {
+    calibration: &'static str,
+    opensim_weights: bool,
+    filtering: Filtering,
+}
+
+impl OpenSimRun {
+    fn label(&self) -> String {
+        format!(
+            "calibration {}, {} weights, {:?} filtering",
+            self.calibration,
+            if self.opensim_weights {
+                "OpenSim's"
+            } else {
+                "unit"
+            },
+            self.filtering
+        )
+    }
+}
+
+/// Session for subject01: `models/sts13_subject01.toml` (TRC marker names, so no
+/// renames), y-up lab, GRF `.mot` sets 1 → foot_r, 2 → foot_l. The built-in `gait`
+/// pipeline (static calibration, 6 Hz markers and GRF) unless `run` asks otherwise.
+fn opensim_session(shared: &Path, run: &OpenSimRun) -> PathBuf {
+    let dir = tmpdir(&format!(
+        "subject01-{}-{}-{:?}",
+        run.calibration, run.opensim_weights, run.filtering
+    ));
     let e = shared.join("data/real/opensim-models/ExperimentalData");
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/sts13_subject01.toml");
-    let mut s = String::from("pipeline = \"pipe.toml\"\n");
-    if calib == "static" {
+    let builtin = run.calibration == "static" && run.filtering == Filtering::Gait;
+    let mut s = format!(
+        "pipeline = \"{}\"\n",
+        if builtin { "gait" } else { "pipe.toml" }
+    );
+    if run.calibration == "static" {
         s += &format!(
             "static = \"{}\"\n",
             e.join("subject01_static.trc").display()
@@ -292,318 +451,309 @@ fn opensim_session(
     }
     s += &format!(
         "[subject]\nid = \"subject01\"\nmass_kg = 72.6\nheight_m = 1.8034\nsex = \"male\"\n[lab]\nup_axis = \"+y\"\n[model]\nname = \"{}\"\n",
-        model.display()
+        repo().join("models/sts13_subject01.toml").display()
     );
-    if weighted {
-        s += OS_WEIGHTS;
+    if run.opensim_weights {
+        let weights: Vec<String> = OPENSIM_WEIGHTS
+            .iter()
+            .map(|(m, w)| format!("\"{m}\" = {w:.1}"))
+            .collect();
+        s += &format!("[markers]\nweights = {{ {} }}\n", weights.join(", "));
     }
     s += &format!(
-        "[[trial]]\nfile = \"{}\"\ncondition = \"walk\"\nforces = \"{}\"\n",
+        "[[trial]]\nfile = \"{}\"\ncondition = \"walk\"\nforces = \"{}\"\n[[plate]]\nnumber = 1\nbody = \"foot_r\"\n[[plate]]\nnumber = 2\nbody = \"foot_l\"\n",
         e.join("subject01_walk1.trc").display(),
-        e.join("subject01_walk1_grf.mot").display()
+        e.join("subject01_walk1_grf.mot").display(),
     );
-    s += "[[plate]]\nnumber = 1\nbody = \"foot_r\"\n[[plate]]\nnumber = 2\nbody = \"foot_l\"\n";
     std::fs::write(dir.join("session.toml"), s).unwrap();
-    let pipe = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/gait.toml"),
-    )
-    .unwrap()
-    .replace("markers = \"static\"", &format!("markers = \"{calib}\""))
-    .replace("[forces]\n# Low-pass of the plate forces and moments: the same cut-off as the markers keeps\n# motion and loads in the same band.\ncutoff_hz = 6.0", &format!("[forces]\ncutoff_hz = {force_cut}"))
-    .replace("filter = \"markers\"", &format!("filter = \"{marker_cut}\""));
-    std::fs::write(dir.join("pipe.toml"), pipe).unwrap();
+    if !builtin {
+        let gait = std::fs::read_to_string(repo().join("pipelines/gait.toml")).unwrap();
+        let mut pipe = gait
+            .replace("name = \"gait\"", "name = \"gait-variant\"")
+            .replace(
+                "markers = \"static\"",
+                &format!("markers = \"{}\"", run.calibration),
+            );
+        if run.filtering == Filtering::OpenSim {
+            pipe = pipe
+                .replace("filter = \"markers\"", "filter = \"coordinates\"")
+                .replace(
+                    "motion and loads in the same band.\ncutoff_hz = 6.0",
+                    "motion and loads in the same band.\ncutoff_hz = 0.0",
+                );
+            assert!(
+                pipe.contains("filter = \"coordinates\"") && pipe.contains("cutoff_hz = 0.0"),
+                "pipelines/gait.toml changed: update this test's edits"
+            );
+        }
+        assert!(pipe.contains(&format!("markers = \"{}\"", run.calibration)));
+        std::fs::write(dir.join("pipe.toml"), pipe).unwrap();
+    }
     dir
 }
 
+fn rot(axis: Vector3<f64>, deg: f64) -> Matrix3<f64> {
+    *Rotation3::from_axis_angle(&Unit::new_normalize(axis), deg.to_radians()).matrix()
+}
+
+/// Gait2354 segment orientations (OpenSim lab) from OpenSim's IK coordinates at row
+/// `k`: `[femur, tibia]` of `side` and the pelvis. CustomJoint rotations are body-fixed
+/// in the order listed in `subject01_simbody.osim`: pelvis tilt (z), list (x), rotation
+/// (y); hip flexion (z), adduction (±x), rotation (±y), minus signs on the left; knee
+/// about the femur's z. Joint frame orientations are all zero in that model.
+struct Gait2354Pose {
+    pelvis: Matrix3<f64>,
+    femur: Matrix3<f64>,
+    tibia: Matrix3<f64>,
+}
+
+fn gait2354_pose(ik: &MotTable, k: usize, side: &str) -> Gait2354Pose {
+    let c = |n: &str| ik.column(n).unwrap_or_else(|| panic!("IK has no {n}"))[k];
+    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+    let sg = if side == "r" { 1.0 } else { -1.0 };
+    let pelvis = rot(z, c("pelvis_tilt")) * rot(x, c("pelvis_list")) * rot(y, c("pelvis_rotation"));
+    let femur = pelvis
+        * rot(z, c(&format!("hip_flexion_{side}")))
+        * rot(sg * x, c(&format!("hip_adduction_{side}")))
+        * rot(sg * y, c(&format!("hip_rotation_{side}")));
+    let tibia = femur * rot(z, c(&format!("knee_angle_{side}")));
+    Gait2354Pose {
+        pelvis,
+        femur,
+        tibia,
+    }
+}
+
+/// Child-segment orientation in the lab, recovered from the joint wrench given both in
+/// lab and in child axes (`lab = R · child` for force and moment alike).
+fn child_rotation(
+    f_lab: Vector3<f64>,
+    n_lab: Vector3<f64>,
+    f_child: Vector3<f64>,
+    n_child: Vector3<f64>,
+) -> Option<Matrix3<f64>> {
+    let triad = |a: Vector3<f64>, b: Vector3<f64>| {
+        let e1 = a.try_normalize(1e-9)?;
+        let e2 = a.cross(&b).try_normalize(1e-9)?;
+        Some(Matrix3::from_columns(&[e1, e2, e1.cross(&e2)]))
+    };
+    Some(triad(f_lab, n_lab)? * triad(f_child, n_child)?.transpose())
+}
+
+/// Sagittal inclination of a segment's long axis (deg, + = top forward of bottom).
+fn inclination(axis: Vector3<f64>) -> f64 {
+    axis.x.atan2(axis.z).to_degrees()
+}
+
+/// Per joint: minimum r and maximum RMS difference (N·m) accepted, for the `gait`
+/// pipeline and for OpenSim's filtering.
+const OPENSIM_LIMITS: [(&str, [(f64, f64); 2]); 6] = [
+    ("hip_r", [(0.93, 9.5), (0.955, 7.5)]),
+    ("knee_r", [(0.98, 8.5), (0.98, 8.5)]),
+    ("ankle_r", [(0.998, 3.2), (0.998, 3.0)]),
+    ("hip_l", [(0.91, 10.5), (0.94, 9.0)]),
+    ("knee_l", [(0.84, 20.0), (0.84, 20.0)]),
+    ("ankle_l", [(0.998, 2.2), (0.998, 2.0)]),
+];
+
 #[test]
-fn explore_opensim() {
+fn opensim_walking_sagittal_moments_match_opensim_inverse_dynamics() {
     let Some(shared) = crate::util::shared_dir() else {
         return;
     };
-    let refp = shared
-        .join("data/real/opensim-models/Gait2354_Simbody/OutputReference/inverse_dynamics.sto");
-    let r = read_mot(&refp).unwrap();
-    for (calib, fc, filt) in [
-        ("none", "6.0", "markers"),
-        ("static", "6.0", "markers"),
-        ("motion", "6.0", "markers"),
-        ("none", "0.0", "coordinates"),
-        ("static", "0.0", "coordinates"),
-        ("motion", "0.0", "coordinates"),
+    let t0 = Instant::now();
+    let (mut failures, mut dirs) = (Vec::new(), Vec::new());
+    let refdir = shared.join("data/real/opensim-models/Gait2354_Simbody/OutputReference");
+    let id = read_mot(refdir.join("inverse_dynamics.sto")).unwrap();
+    let ik = read_mot(refdir.join("subject01_walk1_ik.mot")).unwrap();
+    assert_eq!(id.in_degrees, Some(false));
+    assert_eq!((id.time.len(), ik.time.len()), (73, 73));
+    let osim_to_lab = up_axis_rotation("+y").unwrap();
+    // Marker frames of OpenSim's rows: the TRC is 60 Hz from t = 0.
+    let frames: Vec<usize> = id
+        .time
+        .iter()
+        .map(|t| (t * 60.0).round() as usize)
+        .collect();
+    for (k, t) in id.time.iter().enumerate() {
+        assert!((ik.time[k] - t).abs() < 1e-3 && (frames[k] as f64 / 60.0 - t).abs() < 1e-3);
+    }
+    let joints = [
+        ("hip_r", "hip_flexion_r_moment"),
+        ("knee_r", "knee_angle_r_moment"),
+        ("ankle_r", "ankle_angle_r_moment"),
+        ("hip_l", "hip_flexion_l_moment"),
+        ("knee_l", "knee_angle_l_moment"),
+        ("ankle_l", "ankle_angle_l_moment"),
+    ];
+    let checked = [Filtering::Gait, Filtering::OpenSim].map(|filtering| OpenSimRun {
+        calibration: "static",
+        opensim_weights: true,
+        filtering,
+    });
+    // Sensitivity runs (printed, not checked): other calibrations, unit weights.
+    let mut runs = checked.to_vec();
+    for (calibration, opensim_weights) in [
+        ("none", true),
+        ("motion", true),
+        ("static", false),
+        ("none", false),
+        ("motion", false),
     ] {
-        let tag = format!("os-w-{calib}-{fc}-{filt}");
-        println!("=== {tag}");
-        let dir = opensim_session(&shared, &tag, calib, fc, filt);
+        runs.push(OpenSimRun {
+            calibration,
+            opensim_weights,
+            filtering: Filtering::Gait,
+        });
+    }
+    for (v, run) in runs.iter().enumerate() {
+        let filtering = run.filtering;
+        let dir = opensim_session(&shared, run);
+        dirs.push(dir.clone());
         let out = dir.join("out");
-        run_session(&dir, &out);
-        let t =
-            Table::read_parquet(&out.join("subject01_walk1").join("joint_loads.parquet")).unwrap();
-        let summary = std::fs::read_to_string(out.join("subject01_walk1/summary.json")).unwrap();
-        let sj: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        let run_s = run_session(&dir, &out);
+        let loads = trial_loads(&out, "subject01_walk1");
+        let at = |s: &[f64]| -> Vec<f64> { frames.iter().map(|&f| s[f]).collect() };
         println!(
-            "  fit rms {} residual {}",
-            sj["fit"]["rms_error_m"], sj["residual"]
+            "subject01 walking vs OpenSim ID, {} (0.4–1.6 s, {} rows; pipeline {run_s:.2} s)",
+            run.label(),
+            id.time.len()
         );
-        for (os, joint) in [
-            ("hip_flexion_r_moment", "hip_r"),
-            ("knee_angle_r_moment", "knee_r"),
-            ("ankle_angle_r_moment", "ankle_r"),
-            ("hip_flexion_l_moment", "hip_l"),
-            ("knee_angle_l_moment", "knee_l"),
-            ("ankle_angle_l_moment", "ankle_l"),
-        ] {
-            let refv = r.column(os).unwrap();
-            let mut line = format!("  {os:22}");
-            for axes in ["lab", "parent", "child"] {
-                for comp in ["mx", "my", "mz"] {
-                    let s = load_series(&t, joint, axes, comp);
-                    // match times
-                    let b: Vec<f64> = r
-                        .time
-                        .iter()
-                        .map(|&tt| {
-                            s.iter()
-                                .find(|(ts, _)| (ts - tt).abs() < 2e-3)
-                                .map(|x| x.1)
-                                .unwrap_or(f64::NAN)
-                        })
-                        .collect();
-                    let g = agreement(&b, refv);
-                    if axes == "child" && comp == "my" || axes == "parent" && comp == "my" {
-                        let neg: Vec<f64> = b.iter().map(|x| -x).collect();
-                        let g2 = agreement(&neg, refv);
-                        line += &format!(
-                            "[{axes}.{comp}: n {} r {:+.3} rms(-my) {:.1} -my {:.1}..{:.1} os {:.1}..{:.1}] ",
-                            g.n, g.r, g2.rms, g2.a_min, g2.a_max, g2.b_min, g2.b_max
-                        );
-                    } else {
-                        line += &format!("{axes}.{comp} {:+.2} ", g.r);
+        println!(
+            "{:8} {:>6} {:>6} {:>8} {:>15} {:>15} | on OpenSim's axis: {:>6} {:>6}",
+            "joint", "r", "RMS", "RMS/kg", "biodyn min/max", "OpenSim min/max", "r", "RMS"
+        );
+        for (joint, os) in joints {
+            let reference = id.column(os).unwrap();
+            let own = at(&scaled(&load_component(&loads, joint, "child", "my"), -1.0));
+            let g = agreement(&own, reference);
+            // Diagnostic: biodyn's moment vector on OpenSim's own coordinate axis
+            // (hip: pelvis z; knee: femur z; ankle: Gait2354's oblique talocrural axis).
+            let lab = load_vec(&loads, joint, "lab", "m");
+            let side = &joint[joint.len() - 1..];
+            let on_axis: Vec<f64> = (0..frames.len())
+                .map(|k| {
+                    let p = gait2354_pose(&ik, k, side);
+                    let sg = if side == "r" { 1.0 } else { -1.0 };
+                    let axis = match &joint[..joint.len() - 2] {
+                        "hip" => p.pelvis * Vector3::z(),
+                        "knee" => p.femur * Vector3::z(),
+                        _ => p.tibia * Vector3::new(-0.10501355 * sg, -0.17402245 * sg, 0.97912632),
+                    };
+                    lab[frames[k]].dot(&(osim_to_lab * axis.normalize()))
+                })
+                .collect();
+            let ga = agreement(&on_axis, reference);
+            println!(
+                "{joint:8} {:6.4} {:6.1} {:8.3} {:7.1}/{:7.1} {:7.1}/{:7.1} | {:>25.4} {:6.1}",
+                g.r,
+                g.rms,
+                g.rms / 72.6,
+                g.a_min,
+                g.a_max,
+                g.b_min,
+                g.b_max,
+                ga.r,
+                ga.rms
+            );
+            if v >= checked.len() {
+                continue;
+            }
+            let (r_min, rms_max) = OPENSIM_LIMITS.iter().find(|l| l.0 == joint).unwrap().1[v];
+            if g.r < r_min {
+                failures.push(format!("{filtering:?} {joint}: r {:.3} < {r_min}", g.r));
+            }
+            if g.rms > rms_max {
+                failures.push(format!(
+                    "{filtering:?} {joint}: RMS {:.1} N·m > {rms_max}",
+                    g.rms
+                ));
+            }
+        }
+        if v != 0 {
+            continue;
+        }
+        // Where the left knee and hip differ: the segments' sagittal inclination in
+        // biodyn's IK against OpenSim's IK (long axes: biodyn z, Gait2354 y) while that
+        // foot is on the ground (GRF set F_z > 50 N in the `cop` table).
+        let cop = Table::read_parquet(&out.join("subject01_walk1/cop.parquet")).unwrap();
+        let (cf, cp, cz) = (i64s(&cop, "frame"), strs(&cop, "plate"), f64s(&cop, "fz"));
+        let mut worst = 0.0_f64;
+        for (side, plate) in [("r", "ground"), ("l", "1_ground")] {
+            let stance = |f: usize| {
+                (0..cf.len()).any(|i| cf[i] as usize == f && cp[i] == plate && cz[i] > 50.0)
+            };
+            let (mut d_thigh, mut d_shank) = (Vec::new(), Vec::new());
+            for (joint, seg, d) in [
+                ("hip", "thigh", &mut d_thigh),
+                ("knee", "shank", &mut d_shank),
+            ] {
+                let j = format!("{joint}_{side}");
+                let (fl, nl) = (
+                    load_vec(&loads, &j, "lab", "f"),
+                    load_vec(&loads, &j, "lab", "m"),
+                );
+                let (fc, nc) = (
+                    load_vec(&loads, &j, "child", "f"),
+                    load_vec(&loads, &j, "child", "m"),
+                );
+                for (k, &f) in frames.iter().enumerate() {
+                    if !stance(f) {
+                        continue;
                     }
+                    let r = child_rotation(fl[f], nl[f], fc[f], nc[f]).expect("finite loads");
+                    let p = gait2354_pose(&ik, k, side);
+                    let os_axis =
+                        osim_to_lab * if seg == "thigh" { p.femur } else { p.tibia } * Vector3::y();
+                    d.push(inclination(r * Vector3::z()) - inclination(os_axis));
                 }
             }
-            println!("{line}");
-        }
-    }
-}
-
-#[test]
-fn explore_opensim_series() {
-    let Some(shared) = crate::util::shared_dir() else {
-        return;
-    };
-    let refp = shared
-        .join("data/real/opensim-models/Gait2354_Simbody/OutputReference/inverse_dynamics.sto");
-    let r = read_mot(&refp).unwrap();
-    let g =
-        read_mot(shared.join("data/real/opensim-models/ExperimentalData/subject01_walk1_grf.mot"))
-            .unwrap();
-    let dir = opensim_session(&shared, "series", "none", "0.0", "coordinates");
-    let out = dir.join("out");
-    run_session(&dir, &out);
-    let t = Table::read_parquet(&out.join("subject01_walk1").join("joint_loads.parquet")).unwrap();
-    let names = [
-        "hip_flexion_r_moment",
-        "knee_angle_r_moment",
-        "ankle_angle_r_moment",
-        "hip_flexion_l_moment",
-        "knee_angle_l_moment",
-        "ankle_angle_l_moment",
-    ];
-    let joints = ["hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l"];
-    let series: Vec<Vec<(f64, f64)>> = joints
-        .iter()
-        .map(|j| load_series(&t, j, "child", "my"))
-        .collect();
-    println!("time  FyR FyL | hipR os/bd kneeR ankR | hipL kneeL ankL");
-    for (i, &tt) in r.time.iter().enumerate() {
-        let gi = g
-            .time
-            .iter()
-            .position(|&x| (x - tt).abs() < 1e-3)
-            .unwrap_or(0);
-        let mut line = format!(
-            "{tt:.3} {:4.0} {:4.0} |",
-            g.column("ground_force_vy").unwrap()[gi],
-            g.column("1_ground_force_vy").unwrap()[gi]
-        );
-        for (c, s) in names.iter().zip(&series) {
-            let b = s
-                .iter()
-                .find(|(ts, _)| (ts - tt).abs() < 2e-3)
-                .map(|x| -x.1)
-                .unwrap_or(f64::NAN);
-            line += &format!(" {:6.1}/{:6.1}", r.column(c).unwrap()[i], b);
-        }
-        println!("{line}");
-    }
-}
-
-#[test]
-fn explore_opensim_axis_scan() {
-    let Some(shared) = crate::util::shared_dir() else {
-        return;
-    };
-    let refp = shared
-        .join("data/real/opensim-models/Gait2354_Simbody/OutputReference/inverse_dynamics.sto");
-    let r = read_mot(&refp).unwrap();
-    for (tag, calib) in [("scan-none", "none"), ("scan-w-static", "static")] {
-        let dir = opensim_session(&shared, tag, calib, "0.0", "coordinates");
-        let out = dir.join("out");
-        run_session(&dir, &out);
-        let t =
-            Table::read_parquet(&out.join("subject01_walk1").join("joint_loads.parquet")).unwrap();
-        println!("=== {tag}");
-        for (os, joint) in [
-            ("hip_flexion_r_moment", "hip_r"),
-            ("knee_angle_r_moment", "knee_r"),
-            ("hip_flexion_l_moment", "hip_l"),
-            ("knee_angle_l_moment", "knee_l"),
-        ] {
-            let refv = r.column(os).unwrap();
-            let pick = |comp: &str| -> Vec<f64> {
-                let s = load_series(&t, joint, "lab", comp);
-                r.time
-                    .iter()
-                    .map(|&tt| {
-                        s.iter()
-                            .find(|(ts, _)| (ts - tt).abs() < 2e-3)
-                            .map(|x| x.1)
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect()
-            };
-            let (mx, my) = (pick("mx"), pick("my"));
-            let mut line = format!("  {os:22}");
-            for deg in (-40..=40).step_by(10) {
-                let ph = (deg as f64).to_radians();
-                let v: Vec<f64> = mx
-                    .iter()
-                    .zip(&my)
-                    .map(|(a, b)| -(b * ph.cos() + a * ph.sin()))
-                    .collect();
-                let g = agreement(&v, refv);
-                line += &format!(" {deg:+}°: {:.3}/{:.1}", g.r, g.rms);
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            let maxabs = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            println!(
+                "side {side}, {} stance rows: sagittal inclination biodyn − OpenSim IK: thigh mean {:+.1}° (max |·| {:.1}°), shank mean {:+.1}° (max |·| {:.1}°)",
+                d_thigh.len(),
+                mean(&d_thigh),
+                maxabs(&d_thigh),
+                mean(&d_shank),
+                maxabs(&d_shank)
+            );
+            if side == "r" {
+                worst = worst.max(mean(&d_thigh).abs()).max(mean(&d_shank).abs());
             }
-            println!("{line}");
         }
-    }
-}
-
-fn rot(axis: Vector3<f64>, deg: f64) -> nalgebra::Matrix3<f64> {
-    *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), deg.to_radians()).matrix()
-}
-
-#[test]
-fn explore_opensim_axes() {
-    let Some(shared) = crate::util::shared_dir() else {
-        return;
-    };
-    let base = shared.join("data/real/opensim-models/Gait2354_Simbody/OutputReference");
-    let r = read_mot(base.join("inverse_dynamics.sto")).unwrap();
-    let ik = read_mot(base.join("subject01_walk1_ik.mot")).unwrap();
-    let c = |n: &str| ik.column(n).unwrap();
-    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
-    let to_bd = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
-    // axes per frame: hip_r knee_r ankle_r hip_l knee_l ankle_l
-    let mut axes: Vec<[Vector3<f64>; 6]> = Vec::new();
-    for k in 0..ik.time.len() {
-        let rp = rot(z, c("pelvis_tilt")[k]) * rot(x, c("pelvis_list")[k]) * rot(y, c("pelvis_rotation")[k]);
-        let mut a = [Vector3::zeros(); 6];
-        for (i, s, sg) in [(0, "r", 1.0), (3, "l", -1.0)] {
-            let rh = rot(z, c(&format!("hip_flexion_{s}"))[k]) * rot(sg * x, c(&format!("hip_adduction_{s}"))[k]) * rot(sg * y, c(&format!("hip_rotation_{s}"))[k]);
-            let rf = rp * rh;
-            let rt = rf * rot(z, c(&format!("knee_angle_{s}"))[k]);
-            a[i] = to_bd * (rp * z);
-            a[i + 1] = to_bd * (rf * z);
-            a[i + 2] = to_bd * (rt * Vector3::new(-0.10501355 * sg, -0.17402245 * sg, 0.97912632).normalize());
+        if worst > 1.5 {
+            failures.push(format!(
+                "right thigh/shank inclination in stance differs from OpenSim's IK by {worst:.1}° on average"
+            ));
         }
-        axes.push(a);
-    }
-    for (tag, calib) in [("ax-none", "none"), ("ax-w-none", "none"), ("ax-w-static", "static"), ("ax-w-motion", "motion")] {
-        let dir = opensim_session(&shared, tag, calib, "0.0", "coordinates");
-        let out = dir.join("out");
-        run_session(&dir, &out);
-        let t = Table::read_parquet(&out.join("subject01_walk1").join("joint_loads.parquet")).unwrap();
-        println!("=== {tag}");
-        for (i, (os, joint)) in [
-            ("hip_flexion_r_moment", "hip_r"),
-            ("knee_angle_r_moment", "knee_r"),
-            ("ankle_angle_r_moment", "ankle_r"),
-            ("hip_flexion_l_moment", "hip_l"),
-            ("knee_angle_l_moment", "knee_l"),
-            ("ankle_angle_l_moment", "ankle_l"),
-        ].iter().enumerate() {
-            let refv = r.column(os).unwrap();
-            let pick = |axes_: &str, comp: &str| -> Vec<f64> {
-                let s = load_series(&t, joint, axes_, comp);
-                r.time.iter().map(|&tt| s.iter().find(|(ts, _)| (ts - tt).abs() < 2e-3).map(|x| x.1).unwrap_or(f64::NAN)).collect()
-            };
-            let (mx, my, mz) = (pick("lab", "mx"), pick("lab", "my"), pick("lab", "mz"));
-            let proj: Vec<f64> = (0..r.time.len()).map(|k| {
-                let kk = ik.time.iter().position(|&tt| (tt - r.time[k]).abs() < 2e-3).unwrap();
-                Vector3::new(mx[k], my[k], mz[k]).dot(&axes[kk][i])
-            }).collect();
-            let own: Vec<f64> = pick("child", "my").iter().map(|v| -v).collect();
-            let g1 = agreement(&own, refv);
-            let g2 = agreement(&proj, refv);
-            let horiz = |v: Vector3<f64>| (v.x.atan2(-v.y)).to_degrees();
-            let ang: Vec<f64> = axes.iter().map(|a| horiz(a[i])).collect();
-            println!("  {os:22} own -my child: r {:.3} rms {:5.1} | on OpenSim axis: r {:.3} rms {:5.1} | OS axis yaw {:.0}..{:.0}°", g1.r, g1.rms, g2.r, g2.rms,
-                ang.iter().cloned().fold(f64::INFINITY, f64::min), ang.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
-        }
-    }
-}
-
-fn world_rot_from_loads(t: &Table, joint: &str) -> Vec<Option<nalgebra::Matrix3<f64>>> {
-    let g = |axes: &str, c: &str| load_series(t, joint, axes, c);
-    let (lf, ln) = ([g("lab", "fx"), g("lab", "fy"), g("lab", "fz")], [g("lab", "mx"), g("lab", "my"), g("lab", "mz")]);
-    let (cf, cn) = ([g("child", "fx"), g("child", "fy"), g("child", "fz")], [g("child", "mx"), g("child", "my"), g("child", "mz")]);
-    (0..lf[0].len()).map(|k| {
-        let v = |s: &[Vec<(f64, f64)>; 3]| Vector3::new(s[0][k].1, s[1][k].1, s[2][k].1);
-        let triad = |a: Vector3<f64>, b: Vector3<f64>| {
-            let e1 = a.normalize();
-            let e2 = a.cross(&b).normalize();
-            let e3 = e1.cross(&e2);
-            nalgebra::Matrix3::from_columns(&[e1, e2, e3])
+        // Root residual force against OpenSim's pelvis residual forces (ground axes).
+        let res = Table::read_parquet(&out.join("subject01_walk1/residuals.parquet")).unwrap();
+        let lab_of = |c: &str| -> Vec<f64> {
+            let v = f64s(&res, c);
+            frames.iter().map(|&f| v[f]).collect()
         };
-        let (tl, tc) = (triad(v(&lf), v(&ln)), triad(v(&cf), v(&cn)));
-        let r = tl * tc.transpose();
-        r.iter().all(|x| x.is_finite()).then_some(r)
-    }).collect()
-}
-
-#[test]
-fn explore_opensim_shank() {
-    let Some(shared) = crate::util::shared_dir() else {
-        return;
-    };
-    let base = shared.join("data/real/opensim-models/Gait2354_Simbody/OutputReference");
-    let ik = read_mot(base.join("subject01_walk1_ik.mot")).unwrap();
-    let c = |n: &str| ik.column(n).unwrap();
-    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
-    let to_bd = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
-    let dir = opensim_session(&shared, "shank", "none", "0.0", "coordinates");
-    let out = dir.join("out");
-    run_session(&dir, &out);
-    let t = Table::read_parquet(&out.join("subject01_walk1").join("joint_loads.parquet")).unwrap();
-    let incl = |v: Vector3<f64>| v.x.atan2(v.z).to_degrees();
-    for (s, sg) in [("r", 1.0), ("l", -1.0)] {
-        let rs = world_rot_from_loads(&t, &format!("knee_{s}"));
-        let rth = world_rot_from_loads(&t, &format!("hip_{s}"));
-        let mut d_sh = vec![]; let mut d_th = vec![];
-        for k in 0..ik.time.len() {
-            let rp = rot(z, c("pelvis_tilt")[k]) * rot(x, c("pelvis_list")[k]) * rot(y, c("pelvis_rotation")[k]);
-            let rf = rp * rot(z, c(&format!("hip_flexion_{s}"))[k]) * rot(sg * x, c(&format!("hip_adduction_{s}"))[k]) * rot(sg * y, c(&format!("hip_rotation_{s}"))[k]);
-            let rt = rf * rot(z, c(&format!("knee_angle_{s}"))[k]);
-            let frame = (ik.time[k] * 60.0).round() as usize;
-            if let (Some(r1), Some(r2)) = (rs[frame], rth[frame]) {
-                let a = incl(r1 * z) - incl(to_bd * (rt * y));
-                let b = incl(r2 * z) - incl(to_bd * (rf * y));
-                d_sh.push(a); d_th.push(b);
-                if k % 6 == 0 { println!("{s} t {:.2}: shank incl biodyn {:6.1} os {:6.1} | thigh {:6.1} os {:6.1}", ik.time[k], incl(r1*z), incl(to_bd*(rt*y)), incl(r2*z), incl(to_bd*(rf*y))); }
-            }
+        for (os, c, s) in [
+            ("pelvis_tx_force", "fx", 1.0),
+            ("pelvis_ty_force", "fz", 1.0),
+            ("pelvis_tz_force", "fy", -1.0),
+        ] {
+            let g = agreement(&scaled(&lab_of(c), s), id.column(os).unwrap());
+            println!(
+                "residual {os} vs biodyn {}{c}: r {:.2}, RMS {:.1} N, biodyn {:.0}/{:.0} N, OpenSim {:.0}/{:.0} N",
+                if s < 0.0 { "−" } else { "" },
+                g.r,
+                g.rms,
+                g.a_min,
+                g.a_max,
+                g.b_min,
+                g.b_max
+            );
         }
-        let m = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
-        println!("side {s}: mean shank inclination diff {:.1}°, thigh {:.1}°", m(&d_sh), m(&d_th));
+    }
+    println!("subject01: whole test {:.2} s", t0.elapsed().as_secs_f64());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    for d in dirs {
+        let _ = std::fs::remove_dir_all(d);
     }
 }
