@@ -198,7 +198,9 @@ pub struct SegmentChange {
 /// Joint-centre points are the model frames sitting at a body origin (e.g. `RKJC` at
 /// the shank's knee) that appear in `names` (`targets` is `frames × names`).
 /// A joint whose own centre and its parent's centre are measured gets its offset
-/// rescaled (direction kept); two mirrored children of a parent without a measured
+/// rescaled (direction kept) — when the parent is a chain segment (one child) the
+/// whole parent segment is stretched ([`Model::with_stretched_segment`]: centre of
+/// mass, inertia and markers follow the new length); two mirrored children of a parent without a measured
 /// centre (the hips on the pelvis) get their lateral offsets set to half the measured
 /// distance between them. Returns a new model and the changes made.
 pub fn calibrate_segment_lengths(
@@ -230,6 +232,7 @@ pub fn calibrate_segment_lengths(
         (if c > 0 { s / c as f64 } else { f64::NAN }, c)
     };
     let mut updates = Vec::new();
+    let mut stretches = Vec::new();
     let mut changes = Vec::new();
     for (i, b) in model.bodies().iter().enumerate() {
         let (Some(ci), Some(p)) = (jc[i], b.parent) else {
@@ -239,7 +242,13 @@ pub fn calibrate_segment_lengths(
         if let Some(cp) = jc[p] {
             let (d, c) = mean_dist(ci, cp);
             if c > 0 && off.norm() > 1e-9 && d.is_finite() {
-                updates.push((i, off.normalize() * d));
+                if model.children(p).len() == 1 {
+                    // A chain segment (thigh, shank, upper arm, forearm): stretch it
+                    // whole, so its centre of mass, inertia and markers follow.
+                    stretches.push((p, off, d / off.norm()));
+                } else {
+                    updates.push((i, off.normalize() * d));
+                }
                 changes.push(SegmentChange {
                     joint: b.joint.name.clone(),
                     old: off.norm(),
@@ -280,5 +289,9 @@ pub fn calibrate_segment_lengths(
             }
         }
     }
-    (model.with_joint_offsets(&updates), changes)
+    let mut out = model.with_joint_offsets(&updates);
+    for (p, axis, factor) in stretches {
+        out = out.with_stretched_segment(p, &axis, factor);
+    }
+    (out, changes)
 }

@@ -42,6 +42,11 @@ pub struct IkSettings {
     pub initial_damping: f64,
     /// A frame whose RMS marker error exceeds this (m) is reported as failed.
     pub max_rms_error: f64,
+    /// Also converged when an accepted step lowers the cost by less than this
+    /// fraction: with large residuals (skin motion, calibration errors) Gauss–Newton
+    /// converges only linearly and the step criterion may need many iterations
+    /// for no visible change in the fit.
+    pub relative_cost_tolerance: f64,
 }
 
 impl Default for IkSettings {
@@ -51,6 +56,7 @@ impl Default for IkSettings {
             step_tolerance: 1e-6,
             initial_damping: 1e-6,
             max_rms_error: 0.05,
+            relative_cost_tolerance: 1e-10,
         }
     }
 }
@@ -181,6 +187,11 @@ impl<'m> IkSolver<'m> {
         self.frames.is_empty()
     }
 
+    /// Weight of marker column `i`.
+    pub fn weight(&self, i: usize) -> f64 {
+        self.weights[i]
+    }
+
     /// Model-predicted marker positions after the last `solve` (m, world).
     pub fn predicted(&self) -> &[Vector3<f64>] {
         &self.predicted
@@ -237,8 +248,9 @@ impl<'m> IkSolver<'m> {
         }
         let mut lambda = self.settings.initial_damping;
         let mut status = IkStatus::IterationLimit;
+        let mut converged_on_cost = false;
         let mut it = 0;
-        while it < self.settings.max_iterations {
+        while it < self.settings.max_iterations && !converged_on_cost {
             it += 1;
             // Normal equations JᵀWJ δ = −JᵀW e without forming J. A marker column is
             // J_k = [I, −[p]×] S_k (S_k the world-frame motion of DOF k), so
@@ -314,6 +326,10 @@ impl<'m> IkSolver<'m> {
                 self.q_trial = trial;
                 if c <= cost {
                     q.copy_from(&self.q_trial);
+                    if cost - c <= self.settings.relative_cost_tolerance * cost {
+                        status = IkStatus::Converged;
+                        converged_on_cost = true;
+                    }
                     cost = c;
                     lambda = (lambda * 0.1).max(1e-9);
                     accepted = true;

@@ -40,7 +40,7 @@ pub struct IkTrajectory {
     /// Per-frame report.
     pub reports: Vec<IkReport>,
     /// Model-minus-measured marker offsets, `frame * n_markers + marker` (m, world);
-    /// NaN where the marker was missing.
+    /// NaN where the marker was missing or has weight 0.
     pub residuals: Vec<Vector3<f64>>,
     /// Measured marker positions (copied, for relative errors).
     pub measured: Vec<Vector3<f64>>,
@@ -111,7 +111,9 @@ pub fn track(
         let ok = matches!(r.status, IkStatus::Converged | IkStatus::IterationLimit);
         if ok {
             for (i, p) in solver.predicted().iter().enumerate() {
-                if t[i].iter().all(|x| x.is_finite()) {
+                // Zero-weight markers are not fitted: they get no residual (NaN), so
+                // they stay out of the fit statistics, as in OpenSim.
+                if solver.weight(i) > 0.0 && t[i].iter().all(|x| x.is_finite()) {
                     out.residuals[k * m + i] = p - t[i];
                 }
             }

@@ -290,6 +290,32 @@ impl Model {
         m
     }
 
+    /// A copy in which segment `body` is stretched by `factor` along the unit direction
+    /// `axis` (body frame) about its origin — the segment-length calibration of a chain
+    /// segment. The affine map `S = 1 + (factor − 1) axis axisᵀ` moves its centre of
+    /// mass, its frames (markers, contacts, points) and its children's joint
+    /// placements; the mass stays, and the inertia follows the stretched mass
+    /// distribution exactly: with the second moment `Σ = ½ tr(I) 1 − I` about the
+    /// centre of mass, `Σ' = S Σ S` and `I' = tr(Σ') 1 − Σ'`.
+    pub fn with_stretched_segment(&self, body: usize, axis: &Vector3<f64>, factor: f64) -> Model {
+        let u = axis.normalize();
+        let st = nalgebra::Matrix3::identity() + (factor - 1.0) * u * u.transpose();
+        let mut m = self.clone();
+        let inertia = &mut m.bodies[body].inertia;
+        inertia.com = st * inertia.com;
+        let i = inertia.inertia_com;
+        let sigma = nalgebra::Matrix3::identity() * (0.5 * i.trace()) - i;
+        let sigma2 = st * sigma * st;
+        inertia.inertia_com = nalgebra::Matrix3::identity() * sigma2.trace() - sigma2;
+        for f in m.frames.iter_mut().filter(|f| f.body == body) {
+            f.placement.trans = st * f.placement.trans;
+        }
+        for c in self.children(body) {
+            m.bodies[*c].joint.placement.trans = st * m.bodies[*c].joint.placement.trans;
+        }
+        m
+    }
+
     /// A copy with some joint placements translated (segment-length calibration):
     /// `updates` pairs a body index with its joint's new offset in the parent (m).
     pub fn with_joint_offsets(&self, updates: &[(usize, Vector3<f64>)]) -> Model {

@@ -500,6 +500,35 @@ fn segment_lengths_are_recovered_from_joint_centres() {
             cal.bodies()[*b].name
         );
     }
+    // The stretched chain segments keep their proportions: the centre of mass at the
+    // same fraction of the length, transverse inertia × s², axial inertia and mass kept.
+    for side in ["r", "l"] {
+        for (seg, child, dl) in [("thigh", "shank", 0.03), ("shank", "foot", -0.02)] {
+            let b = model.body_index(&format!("{seg}_{side}")).unwrap();
+            let c = model.body_index(&format!("{child}_{side}")).unwrap();
+            let len = model.bodies()[c].joint.placement.trans.norm();
+            let s = (len + dl) / len;
+            let (i0, i1) = (&model.bodies()[b].inertia, &cal.bodies()[b].inertia);
+            assert!((i1.mass - i0.mass).abs() < 1e-12);
+            assert!(
+                (i1.com - i0.com * s).norm() < 1e-9,
+                "{seg}: com {} vs {}",
+                i1.com,
+                i0.com * s
+            );
+            // sts13pig segments lie along z with diagonal inertia.
+            assert!((i1.inertia_com[(2, 2)] - i0.inertia_com[(2, 2)]).abs() < 1e-9);
+            let d = |a: usize| i0.inertia_com[(a, a)];
+            let sigma_zz = 0.5 * (d(0) + d(1) - d(2)); // Σ m z² about the COM
+            for a in 0..2 {
+                let want = d(a) + (s * s - 1.0) * sigma_zz;
+                assert!(
+                    (i1.inertia_com[(a, a)] - want).abs() < 1e-9,
+                    "{seg} I{a}{a}"
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -532,7 +532,10 @@ fn marker_weights_change_the_fit() {
     );
     assert!(others_1 > 1e-3, "a displaced marker pulls the fit");
     assert!(others_0 < 1e-8, "with weight 0 it is ignored");
-    assert!((rtoe_0 - 0.03).abs() < 1e-6);
+    assert!(
+        rtoe_0.is_nan(),
+        "an unfitted marker has no residual (kept out of the fit statistics)"
+    );
     let mut bad = BTreeMap::new();
     bad.insert("NOPE".to_string(), 1.0);
     assert!(marker_weights(&t, &bad, "test").is_err());
