@@ -33,6 +33,7 @@ pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod pipeline;
+pub mod report;
 pub mod signal;
 pub mod spatial;
 pub mod table;

@@ -12,6 +12,7 @@ mod id;
 mod ik;
 pub mod inspect;
 mod model;
+mod report;
 mod run;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
@@ -42,6 +43,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Print the resolved plan of a session (no computation).
     Plan(run::PlanArgs),
+    /// Reports from a session's tables: `report sts SESSION_DIR` (sit-to-stand).
+    Report(report::ReportArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -58,5 +61,6 @@ where
         Command::Id(args) => id::run(args).map(|()| ExitCode::SUCCESS),
         Command::Run(args) => run::run(&args),
         Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
+        Command::Report(args) => report::run(&args),
     }
 }

@@ -16,6 +16,7 @@ mod ingest_c3dio_defects;
 mod ingest_text;
 mod models;
 mod pipeline;
+mod report_sts;
 mod signal;
 mod tables;
 mod util;
