@@ -402,7 +402,7 @@ pub fn com_kinematics(c: &Context) -> Result<Figure, String> {
     ];
     Ok(Figure {
         id: "fig-com-kinematics".into(),
-        caption: "COM velocity and acceleration (forward = the pelvis x axis projected on the floor; vertical = lab z). Thin vertical lines: seat-off of each trial.".into(),
+        caption: "COM velocity and acceleration (forward = horizontal, perpendicular to the hip line; vertical = lab z). Thin vertical lines: seat-off of each trial.".into(),
         svg: svg::panels(
             "fig-com-kinematics-svg",
             "COM kinematics",

@@ -434,10 +434,12 @@ pub fn phases_table(subject: &str, trials: &[TrialAnalysis]) -> Table {
 }
 
 /// `sts_peaks`: one row per trial × phase × joint (or group): peak extensor moment and
-/// its time, impulse — per kg and absolute.
+/// its time, impulse — per kg and absolute; `peak_at_recording_edge` = `yes` when the
+/// peak of a partial phase sits on the recording's first or last frame.
 pub fn peaks_table(subject: &str, trials: &[TrialAnalysis]) -> Table {
     let mut id = Cols::new();
-    let mut c: (Vec<String>, Vec<String>, Vec<String>) = (vec![], vec![], vec![]);
+    let mut c: (Vec<String>, Vec<String>, Vec<String>, Vec<String>) =
+        (vec![], vec![], vec![], vec![]);
     let mut v: [Vec<f64>; 5] = Default::default();
     for t in trials {
         for r in &t.peaks {
@@ -445,6 +447,7 @@ pub fn peaks_table(subject: &str, trials: &[TrialAnalysis]) -> Table {
             c.0.push(r.phase.key().into());
             c.1.push(r.status.key().into());
             c.2.push(r.joint.clone());
+            c.3.push(if r.peak_at_edge { "yes" } else { "no" }.into());
             v[0].push(r.peak_nm_per_kg);
             v[1].push(r.peak_time_s);
             v[2].push(r.impulse_nms_per_kg);
@@ -455,7 +458,8 @@ pub fn peaks_table(subject: &str, trials: &[TrialAnalysis]) -> Table {
     let mut t = id.into_table("sts_peaks");
     t.push("phase", Column::Str(c.0))
         .push("phase_status", Column::Str(c.1))
-        .push("joint", Column::Str(c.2));
+        .push("joint", Column::Str(c.2))
+        .push("peak_at_recording_edge", Column::Str(c.3));
     for (name, col) in [
         "peak_nm_per_kg",
         "peak_time_s",

@@ -5,20 +5,21 @@
 //! * **rise anchor** — the frame of the largest upward COM velocity `v_z` (a trial may
 //!   also hold a sit-down; the rise is the movement that lifts the COM);
 //! * **standing reached** — the first run of at least `min_phase_s` after the anchor
-//!   with COM speed below `quiet_com_speed_m_s`; the boundary is refined by
-//!   back-extrapolating `√speed` (linear in time for a movement that comes to rest with
-//!   continuous acceleration) to zero; the standing phase ends where the speed leaves
-//!   the quiet band for good (a sit-down after the rise) or at the end of the record;
+//!   with COM speed below `quiet_com_speed_m_s`; the boundary is refined by a hinge fit
+//!   `v = b + c (t₀ − t)₊²` of the COM velocity along the approach direction (a
+//!   movement that comes to rest with continuous acceleration); the standing phase ends
+//!   where the speed leaves the quiet band (a sit-down after the rise) or at the end of
+//!   the record;
 //! * **seat-off** — the sustained downward crossing of `seat_off_fz_n` by the seat load
 //!   nearest the anchor (loaded for `min_phase_s` before, unloaded for `min_phase_s`
-//!   after), interpolated between frames. The seat load is the seat plate's `F_z`; with
+//!   after), refined to the unloading instant by a hinge fit `S = b + c (t₀ − t)₊`
+//!   (the threshold alone leads it). The seat load is the seat plate's `F_z`; with
 //!   no seat plate but loaded floor plates it is estimated from the vertical momentum
 //!   balance `S = W (1 + a_z/g) − F_feet` (W the mean feet load while standing, else
 //!   m g);
 //! * **rise onset** — the last quiet run (≥ `min_phase_s`, speed below the threshold)
-//!   before seat-off (or the anchor), refined like standing: `√speed` is linear in time
-//!   for a movement that starts from rest with continuous acceleration, and its zero is
-//!   the onset.
+//!   before seat-off (or the anchor), refined like standing with `v = b + c (t − t₀)₊²`
+//!   (a movement that starts from rest with continuous acceleration).
 //!
 //! Phases: initial seated equilibrium `[first quiet frame, onset)`, transient 1
 //! `[onset, seat-off)`, transient 2 `[seat-off, standing)`, final standing
@@ -240,73 +241,79 @@ fn runs(n: usize, pred: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
     out
 }
 
-/// Least-squares line `y = a + b t`; `None` with fewer than 3 points.
-fn line_fit(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
-    if pts.len() < 3 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let (mt, my) = (
-        pts.iter().map(|p| p.0).sum::<f64>() / n,
-        pts.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
-    if !(sxx > 0.0) {
-        return None;
-    }
-    let b = sxy / sxx;
-    Some((my - b * mt, b))
+/// The hinge fits of onset and standing use the moving frames up to this multiple of
+/// the quiet speed.
+const HINGE_SPAN: f64 = 1.0;
+
+/// Which side of the hinge `t₀` the signal rises on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hinge {
+    /// `y = b + c (t − t₀)₊^p`: flat before `t₀` (a movement starting).
+    After,
+    /// `y = b + c (t₀ − t)₊^p`: flat after `t₀` (a movement ending, a seat unloading).
+    Before,
 }
 
-/// Zero of `√(speed − floor)` extrapolated from the frames around the threshold
-/// crossing at `k` (speed between `floor + (v − floor)/4` and `2v`, contiguous with
-/// `k`); `floor` is the quiet run's median speed (noise and sway). `rising`: the speed
-/// grows through `k` (onset) or falls (standing).
-fn extrapolate_zero(
-    time: &[f64],
-    speed: &[f64],
-    k: usize,
-    v: f64,
-    floor: f64,
-    rising: bool,
-) -> Option<f64> {
-    let n = speed.len();
-    let floor = if floor.is_finite() && floor < v {
-        floor.max(0.0)
-    } else {
-        0.0
-    };
-    let lo_band = floor + (v - floor) / 4.0;
-    let inband = |j: usize| speed[j].is_finite() && speed[j] >= lo_band && speed[j] <= 2.0 * v;
-    // Extend both ways while the speed stays in the band.
-    let (mut lo, mut hi) = (k, k);
-    while lo > 0 && inband(lo - 1) {
-        lo -= 1;
-    }
-    while hi + 1 < n && inband(hi + 1) {
-        hi += 1;
-    }
-    let pts: Vec<(f64, f64)> = (lo..=hi)
-        .filter(|&j| inband(j))
-        .map(|j| (time[j], (speed[j] - floor).sqrt()))
-        .collect();
-    let (a, b) = line_fit(&pts)?;
-    if (rising && !(b > 0.0)) || (!rising && !(b < 0.0)) {
+/// Least-squares hinge fit `y ≈ b + c h(t)^p` over the samples `pts`, `h` the positive
+/// part of `t − t₀` ([`Hinge::After`]) or `t₀ − t` ([`Hinge::Before`]): `b, c` in closed
+/// form for each `t₀` of a 0.1 ms grid on `[lo, hi]`, the `t₀` with the smallest residual
+/// and `c > 0` returned. A movement from or to rest with continuous acceleration has
+/// speed `∝ h²` (`p = 2`); a load falling to zero with a finite slope `∝ h` (`p = 1`).
+fn hinge_fit(pts: &[(f64, f64)], side: Hinge, p: i32, lo: f64, hi: f64) -> Option<f64> {
+    if pts.len() < 4 || !(hi > lo) {
         return None;
     }
-    let t0 = -a / b;
-    t0.is_finite().then_some(t0)
+    let steps = (((hi - lo) / 1e-4).ceil() as usize).clamp(1, 20_000);
+    let mut best: Option<(f64, f64)> = None;
+    for i in 0..=steps {
+        let t0 = lo + (hi - lo) * i as f64 / steps as f64;
+        let (mut n, mut sh, mut shh, mut sy, mut shy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &(t, y) in pts {
+            let d = match side {
+                Hinge::After => t - t0,
+                Hinge::Before => t0 - t,
+            };
+            let h = d.max(0.0).powi(p);
+            n += 1.0;
+            sh += h;
+            shh += h * h;
+            sy += y;
+            shy += h * y;
+        }
+        let det = n * shh - sh * sh;
+        if !(det > 1e-18) {
+            continue;
+        }
+        let c = (n * shy - sh * sy) / det;
+        let b = (sy - c * sh) / n;
+        if !(c > 0.0) {
+            continue;
+        }
+        let mut r = 0.0;
+        for &(t, y) in pts {
+            let d = match side {
+                Hinge::After => t - t0,
+                Hinge::Before => t0 - t,
+            };
+            r += (y - b - c * d.max(0.0).powi(p)).powi(2);
+        }
+        if best.is_none_or(|(rb, _)| r < rb) {
+            best = Some((r, t0));
+        }
+    }
+    best.map(|(_, t0)| t0)
 }
 
-/// Median of the finite values.
-fn median(v: impl Iterator<Item = f64>) -> f64 {
-    let mut x: Vec<f64> = v.filter(|x| x.is_finite()).collect();
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    x.sort_by(f64::total_cmp);
-    x[x.len() / 2]
+/// COM velocity along a unit direction (zero-mean noise, unlike the speed).
+fn along(t: &TrialData, d: [f64; 3], k: usize) -> f64 {
+    t.com.v[0][k] * d[0] + t.com.v[1][k] * d[1] + t.com.v[2][k] * d[2]
+}
+
+/// Unit direction of the COM velocity at frame `k`.
+fn direction(t: &TrialData, k: usize) -> Option<[f64; 3]> {
+    let v = [t.com.v[0][k], t.com.v[1][k], t.com.v[2][k]];
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (n > 0.0 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
 }
 
 /// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` and `g` (m/s²)
@@ -369,24 +376,30 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     };
     let standing = stand_run.map(|(a, b)| {
         let thr_t = interp(a, &speed, vq);
+        // Hinge fit of the velocity along the approach direction, from the last moving
+        // frame over the quiet run (≤ 0.5 s); kept before the run's slowest frame.
         let latest = time[slowest(a, b)].min(time[a] + 0.5);
-        let floor = median((a..=b).map(|k| speed[k]));
-        match extrapolate_zero(time, &speed, a, vq, floor, false) {
-            Some(t0) if t0 >= time[a - 1] - 1e-9 && t0 <= latest + 1e-9 => Boundary {
+        let end = (a..=b).take_while(|&k| time[k] <= time[a] + 0.5).last().unwrap_or(a);
+        let mut from = a - 1;
+        while from > 0 && speed[from - 1].is_finite() && speed[from - 1] < HINGE_SPAN * vq {
+            from -= 1;
+        }
+        let fit = direction(t, a - 1).and_then(|d| {
+            let pts: Vec<(f64, f64)> = (from..=end)
+                .map(|k| (time[k], along(t, d, k)))
+                .filter(|q| q.1.is_finite())
+                .collect();
+            hinge_fit(&pts, Hinge::Before, 2, time[a - 1], latest)
+        });
+        match fit {
+            Some(t0) => Boundary {
                 time_s: t0,
                 rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s; zero of √(speed − quiet median) extrapolated from the approach",
+                    "COM speed < {vq} m/s for ≥ {} s; end of motion from a hinge fit v = c (t₀ − t)₊² of the velocity along the approach",
                     p.min_phase_s
                 ),
             },
-            Some(t0) if t0 > latest => Boundary {
-                time_s: latest,
-                rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s; √speed extrapolation limited to the slowest frame of the quiet run",
-                    p.min_phase_s
-                ),
-            },
-            _ => Boundary {
+            None => Boundary {
                 time_s: thr_t,
                 rule: format!(
                     "COM speed crosses {vq} m/s (quiet for ≥ {} s after)",
@@ -465,16 +478,39 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
             .min_by_key(|&k| (k as i64 - anchor as i64).abs());
         match best {
             Some(k) => {
-                seat_off = Some(Boundary {
-                    time_s: interp(k, &seat_load, thr),
-                    rule: format!(
-                        "{} vertical load falls below {thr} N (loaded ≥ {s} s before, unloaded ≥ {s} s after)",
-                        match &seat_source {
-                            SeatSource::Plate(num, name) => format!("seat plate {num} ({name})"),
-                            _ => "estimated seat".to_string(),
-                        },
-                        s = p.min_phase_s
-                    ),
+                // Hinge fit S = b + s (t₀ − t)₊ from where the load falls below 4 S₀
+                // to as long after the crossing (≥ min_phase_s): the instant the seat
+                // load reaches its unloaded level, free of the threshold's lead.
+                let mut lo = k - 1;
+                while lo > 0 && loaded(lo - 1) && seat_load[lo - 1] < 4.0 * thr && k - lo < 50 {
+                    lo -= 1;
+                }
+                let hi = (k + (k - lo).max(min_n)).min(n - 1);
+                let pts: Vec<(f64, f64)> = (lo..=hi)
+                    .map(|j| (time[j], seat_load[j]))
+                    .filter(|q| q.1.is_finite())
+                    .collect();
+                let cross = interp(k, &seat_load, thr);
+                let fit = hinge_fit(&pts, Hinge::Before, 1, cross, time[hi]);
+                let what = match &seat_source {
+                    SeatSource::Plate(num, name) => format!("seat plate {num} ({name})"),
+                    _ => "estimated seat".to_string(),
+                };
+                seat_off = Some(match fit {
+                    Some(t0) => Boundary {
+                        time_s: t0,
+                        rule: format!(
+                            "{what} vertical load falls below {thr} N (loaded ≥ {s} s before, unloaded ≥ {s} s after); unloading instant from a hinge fit S = b + c (t₀ − t)₊ between 4×{thr} N and the unloaded level",
+                            s = p.min_phase_s
+                        ),
+                    },
+                    None => Boundary {
+                        time_s: cross,
+                        rule: format!(
+                            "{what} vertical load falls below {thr} N (loaded ≥ {s} s before, unloaded ≥ {s} s after)",
+                            s = p.min_phase_s
+                        ),
+                    },
                 });
             }
             None => {
@@ -502,24 +538,31 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let onset = onset_run.map(|(a, b)| {
         let k = b + 1; // first moving frame
         let thr_t = interp(k, &speed, vq);
+        // Hinge fit of the velocity along the starting direction over the end of the
+        // quiet run (≤ 0.5 s) up to the first moving frame; kept after the run's
+        // slowest frame.
         let earliest = time[slowest(a, b)].max(time[b] - 0.5);
-        let floor = median((a..=b).map(|k| speed[k]));
-        match extrapolate_zero(time, &speed, k, vq, floor, true) {
-            Some(t0) if t0 >= earliest - 1e-9 && t0 <= time[k] + 1e-9 => Boundary {
+        let start = (a..=b).find(|&j| time[j] >= time[b] - 0.5).unwrap_or(a);
+        let mut to = k;
+        while to + 1 < n && speed[to + 1].is_finite() && speed[to + 1] < HINGE_SPAN * vq {
+            to += 1;
+        }
+        let fit = direction(t, k).and_then(|d| {
+            let pts: Vec<(f64, f64)> = (start..=to)
+                .map(|j| (time[j], along(t, d, j)))
+                .filter(|q| q.1.is_finite())
+                .collect();
+            hinge_fit(&pts, Hinge::After, 2, earliest, time[k])
+        });
+        match fit {
+            Some(t0) => Boundary {
                 time_s: t0,
                 rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s before; zero of √(speed − quiet median) extrapolated from the start of the rise",
+                    "COM speed < {vq} m/s for ≥ {} s before; start of motion from a hinge fit v = c (t − t₀)₊² of the velocity along the starting direction",
                     p.min_phase_s
                 ),
             },
-            Some(t0) if t0 < earliest => Boundary {
-                time_s: earliest,
-                rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s before; √speed extrapolation limited to the slowest frame of the quiet run",
-                    p.min_phase_s
-                ),
-            },
-            _ => Boundary {
+            None => Boundary {
                 time_s: thr_t,
                 rule: format!(
                     "COM speed crosses {vq} m/s (quiet for ≥ {} s before)",
@@ -729,25 +772,133 @@ fn undetected(n: usize, speed: Vec<f64>, feet_load: Vec<f64>, notes: Vec<String>
 
 #[cfg(test)]
 mod tests {
+    use super::super::data::{ComSeries, PlateData};
     use super::*;
 
     #[test]
-    fn sqrt_extrapolation_recovers_a_quadratic_start() {
-        // speed = c (t − t0)² from t0 = 1.003 s, sampled at 100 Hz.
+    fn hinge_fit_recovers_a_quadratic_start_and_a_linear_unloading() {
         let time: Vec<f64> = (0..300).map(|k| k as f64 / 100.0).collect();
-        let speed: Vec<f64> = time
+        let start: Vec<(f64, f64)> = time
+            .iter()
+            .map(|&t| (t, 0.01 + 0.8 * (t - 1.0034).max(0.0).powi(2)))
+            .collect();
+        let t0 = hinge_fit(&start[50..130], Hinge::After, 2, 0.5, 1.3).unwrap();
+        assert!((t0 - 1.0034).abs() < 1.5e-4, "{t0}");
+        let unload: Vec<(f64, f64)> = time
+            .iter()
+            .map(|&t| (t, 3.0 + 900.0 * (1.4571 - t).max(0.0)))
+            .collect();
+        let t0 = hinge_fit(&unload[120..170], Hinge::Before, 1, 1.2, 1.7).unwrap();
+        assert!((t0 - 1.4571).abs() < 1.5e-4, "{t0}");
+    }
+
+    /// A trial with a minimum-jerk rise: forward COM motion from the onset, upward from
+    /// 20 % of the rise, seat load `F0 (1 − (u/u_so)²)` until seat-off; noisy COM
+    /// positions and seat force filtered as the pipeline does (6 Hz zero-phase) and
+    /// differentiated.
+    fn synthetic(rise_s: f64) -> (TrialData, [f64; 3]) {
+        use crate::signal::{Butterworth, ButterworthSpec};
+        let (fs, n, t0, m, g) = (100.0, 600, 1.003, 70.0, 9.81);
+        let so = t0 + 0.35 * rise_s;
+        let end = t0 + rise_s;
+        let mj = |u: f64| {
+            let u = u.clamp(0.0, 1.0);
+            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        };
+        let mut seed = 12345u64;
+        let mut noise = || {
+            // Sum of uniforms ≈ Gaussian, SD 1.
+            let mut s = 0.0;
+            for _ in 0..12 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                s += (seed >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            s - 6.0
+        };
+        let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
+        let x: Vec<f64> = time
+            .iter()
+            .map(|&t| 0.25 * mj((t - t0) / (0.6 * rise_s)) + 3e-4 * noise())
+            .collect();
+        let z: Vec<f64> = time
+            .iter()
+            .map(|&t| 0.55 + 0.4 * mj((t - t0 - 0.2 * rise_s) / (0.8 * rise_s)) + 3e-4 * noise())
+            .collect();
+        let f = Butterworth::new(ButterworthSpec::lowpass(2, 6.0).zero_phase_3db(), fs).unwrap();
+        let (x, z) = (f.filtfilt(&x).unwrap(), f.filtfilt(&z).unwrap());
+        let d = |v: &[f64]| crate::signal::first_derivative(v, fs).unwrap();
+        let (vx, vz) = (d(&x), d(&z));
+        let (ax, az) = (d(&vx), d(&vz));
+        let f0 = 0.6 * m * g;
+        let seat: Vec<f64> = time
             .iter()
             .map(|&t| {
-                if t > 1.003 {
-                    0.8 * (t - 1.003).powi(2)
+                let u = (t - t0) / (so - t0);
+                (if t <= t0 {
+                    f0
+                } else if t < so {
+                    f0 * (1.0 - u * u)
                 } else {
                     0.0
-                }
+                }) + 0.5 * noise()
             })
             .collect();
-        let k = speed.iter().position(|&v| v >= 0.05).unwrap();
-        let t0 = extrapolate_zero(&time, &speed, k, 0.05, 0.0, true).unwrap();
-        assert!((t0 - 1.003).abs() < 1e-9, "{t0}");
+        let seat = f.filtfilt(&seat).unwrap();
+        let feet: Vec<f64> = (0..n).map(|k| m * (g + az[k]) - seat[k]).collect();
+        let zeros = vec![0.0; n];
+        let plate = |number: usize, body: &str, fz: Vec<f64>, h: f64| PlateData {
+            number,
+            name: format!("FP{number}"),
+            body: Some(body.into()),
+            cop: [zeros.clone(), zeros.clone(), vec![h; n]],
+            fz,
+        };
+        let t = TrialData {
+            name: "synthetic".into(),
+            subject: "S".into(),
+            condition: "c".into(),
+            dir: std::path::PathBuf::new(),
+            time,
+            rate_hz: fs,
+            com: ComSeries {
+                p: [x, zeros.clone(), z],
+                v: [vx, zeros.clone(), vz],
+                a: [ax, zeros.clone(), az],
+            },
+            body_com: Default::default(),
+            plates: vec![
+                plate(1, "foot_l", feet, 0.0),
+                plate(2, "pelvis", seat, 0.45),
+            ],
+            global_cop: Default::default(),
+            loads: Default::default(),
+            kinematics: Default::default(),
+            fit: Default::default(),
+            summary: serde_json::Value::Null,
+        };
+        (t, [t0, so, end])
+    }
+
+    #[test]
+    fn phases_of_a_minimum_jerk_rise_are_within_two_frames() {
+        for rise in [1.35, 2.7] {
+            let (t, [onset, so, end]) = synthetic(rise);
+            let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+            let d = |b: &Option<Boundary>, truth: f64| (b.as_ref().unwrap().time_s - truth) * 100.0;
+            let (a, b, c) = (d(&p.onset, onset), d(&p.seat_off, so), d(&p.standing, end));
+            eprintln!("rise {rise} s: onset {a:+.2}, seat-off {b:+.2}, standing {c:+.2} frames");
+            assert!(
+                a.abs() <= 2.0 && b.abs() <= 2.0 && c.abs() <= 2.0,
+                "{:?}",
+                p.notes
+            );
+            for ph in Phase::ALL {
+                assert_eq!(p.span(ph).status, Status::Complete, "{ph:?}");
+            }
+            assert_eq!(p.seat_source, SeatSource::Plate(2, "FP2".into()));
+        }
     }
 
     #[test]

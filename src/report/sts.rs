@@ -103,6 +103,9 @@ pub struct PeakRow {
     pub peak_nm_per_kg: f64,
     /// Its time (s).
     pub peak_time_s: f64,
+    /// The peak lies on a phase boundary that is the recording's edge (partial phase):
+    /// the true peak may lie outside the recording.
+    pub peak_at_edge: bool,
     /// ∫ extensor moment dt over the phase (N·m·s/kg).
     pub impulse_nms_per_kg: f64,
     /// Peak (N·m).
@@ -328,12 +331,15 @@ impl TrialAnalysis {
                 let y = &extensor[key];
                 let (pk, pt) = peak(time, y, span.start_s, span.end_s);
                 let (imp, _) = integrate(time, y, span.start_s, span.end_s);
+                let edge = span.status == Status::Partial
+                    && (pt <= time[0] + 1e-9 || pt >= time[n - 1] - 1e-9);
                 peaks.push(PeakRow {
                     phase: ph,
                     status: span.status,
                     joint: key.clone(),
                     peak_nm_per_kg: pk,
                     peak_time_s: pt,
+                    peak_at_edge: edge,
                     impulse_nms_per_kg: imp,
                     peak_nm: pk * mass_kg,
                     impulse_nms: imp * mass_kg,
