@@ -254,7 +254,13 @@ impl StsPage<'_> {
                     let Some(r) = self.cmp(c, "peak_extensor_moment", "rise", k) else {
                         continue;
                     };
-                    let larger = if r.mean > r.reference_mean { c } else { rf };
+                    let larger = if r.percent.abs() < 1.0 {
+                        "neither condition".to_string()
+                    } else if r.mean > r.reference_mean {
+                        c.clone()
+                    } else {
+                        rf.clone()
+                    };
                     let where_peak = |cond: &str| {
                         let t1 = self
                             .row(cond, "peak_extensor_moment", "transient_1", k)
@@ -274,13 +280,13 @@ impl StsPage<'_> {
                         }
                     };
                     out.push(format!(
-                        "Peak {} extensor moment in the rise: {c} {} vs {rf} {} N·m/kg ({} %, {} N·m/kg) — {} needs the larger peak; it falls in {} ({c}) and {} ({rf}).",
+                        "Peak {} extensor moment in the rise: {c} {} vs {rf} {} N·m/kg ({} %, {} N·m/kg) — {} needs a larger peak (by ≥ 1 %); it falls in {} ({c}) and {} ({rf}).",
                         group_label(k),
                         comparison_num(r, "mean"),
                         comparison_num(r, "reference_mean"),
                         comparison_num(r, "percent"),
                         comparison_num(r, "difference"),
-                        escape(larger),
+                        escape(&larger),
                         where_peak(c),
                         where_peak(rf),
                     ));
