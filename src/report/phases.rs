@@ -1,0 +1,909 @@
+//! Sit-to-stand phases (seed 001 §2.2) from the pipeline's tables: the seat plate's
+//! vertical load, the feet load and the whole-body COM velocity, with the thresholds
+//! of the pipeline's `[phases]` section. Rules (`docs/methods/report.md`):
+//!
+//! * **rise anchor** — the frame of the largest upward COM velocity `v_z` (a trial may
+//!   also hold a sit-down; the rise is the movement that lifts the COM);
+//! * **standing reached** — the first run of at least `min_phase_s` after the anchor
+//!   with COM speed below `quiet_com_speed_m_s`; the boundary is refined by a hinge fit
+//!   `v = b + c (t₀ − t)₊²` of the COM velocity along the approach direction (a
+//!   movement that comes to rest with continuous acceleration); the standing phase ends
+//!   where the speed leaves the quiet band (a sit-down after the rise) or at the end of
+//!   the record;
+//! * **seat-off** — the sustained downward crossing of `seat_off_fz_n` by the seat load
+//!   nearest the anchor (loaded for `min_phase_s` before, unloaded for `min_phase_s`
+//!   after), refined to the unloading instant by a hinge fit `S = b + c (t₀ − t)₊`
+//!   (the threshold alone leads it). The seat load is the seat plate's `F_z`; with
+//!   no seat plate but loaded floor plates it is estimated from the vertical momentum
+//!   balance `S = W (1 + a_z/g) − F_feet` (W the mean feet load while standing, else
+//!   m g);
+//! * **rise onset** — the last quiet run (≥ `min_phase_s`, speed below the threshold)
+//!   before seat-off (or the anchor), refined like standing with `v = b + c (t − t₀)₊²`
+//!   (a movement that starts from rest with continuous acceleration).
+//!
+//! Phases: initial seated equilibrium `[first quiet frame, onset)`, transient 1
+//! `[onset, seat-off)`, transient 2 `[seat-off, standing)`, final standing
+//! `[standing, end of quiet run]`. A boundary outside the recording leaves the phases
+//! next to it undetected, with the reason.
+
+use crate::pipeline::config::PhaseStage;
+
+use super::data::TrialData;
+
+/// The four phases of seed 001 §2.2 (and the two transients together).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    /// Initial seated equilibrium.
+    Seated,
+    /// Transient 1: rising, thighs still on the seat.
+    Transient1,
+    /// Transient 2: rising without seat contact.
+    Transient2,
+    /// Final standing equilibrium.
+    Standing,
+    /// Transients 1 and 2 together (onset to standing).
+    Rise,
+}
+
+impl Phase {
+    /// The four phases in order.
+    pub const ALL: [Phase; 4] = [
+        Phase::Seated,
+        Phase::Transient1,
+        Phase::Transient2,
+        Phase::Standing,
+    ];
+
+    /// Table name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Phase::Seated => "seated",
+            Phase::Transient1 => "transient_1",
+            Phase::Transient2 => "transient_2",
+            Phase::Standing => "standing",
+            Phase::Rise => "rise",
+        }
+    }
+
+    /// Text for people.
+    pub fn label(self) -> &'static str {
+        match self {
+            Phase::Seated => "initial seated equilibrium",
+            Phase::Transient1 => "transient 1 (rising, thighs on the seat)",
+            Phase::Transient2 => "transient 2 (rising, no seat contact)",
+            Phase::Standing => "final standing equilibrium",
+            Phase::Rise => "rise (transients 1 + 2)",
+        }
+    }
+
+    /// Short label for figures.
+    pub fn short(self) -> &'static str {
+        match self {
+            Phase::Seated => "seated",
+            Phase::Transient1 => "transient 1",
+            Phase::Transient2 => "transient 2",
+            Phase::Standing => "standing",
+            Phase::Rise => "rise",
+        }
+    }
+}
+
+/// A detected phase boundary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Boundary {
+    /// Time (s, the tables' `time_s`), between frames when interpolated.
+    pub time_s: f64,
+    /// Rule that found it.
+    pub rule: String,
+}
+
+/// One phase of a trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseSpan {
+    /// Which phase.
+    pub phase: Phase,
+    /// Start and end (s); NaN when not detected.
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// Whether both boundaries were found.
+    pub status: Status,
+    /// How the boundaries were found, or why the phase was not.
+    pub note: String,
+}
+
+impl PhaseSpan {
+    /// Duration (s), NaN if undetected.
+    pub fn duration_s(&self) -> f64 {
+        self.end_s - self.start_s
+    }
+
+    /// Whether there is a time span (complete or partial).
+    pub fn present(&self) -> bool {
+        self.status != Status::Missing
+    }
+}
+
+/// How much of a phase the recording shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Both boundaries detected.
+    Complete,
+    /// A boundary is the start or end of the recording (the phase is longer).
+    Partial,
+    /// Not in the recording, or not detectable.
+    Missing,
+}
+
+impl Status {
+    /// Table value.
+    pub fn key(self) -> &'static str {
+        match self {
+            Status::Complete => "complete",
+            Status::Partial => "partial",
+            Status::Missing => "missing",
+        }
+    }
+}
+
+/// Where the seat load came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SeatSource {
+    /// The seat plate (1-based number, name).
+    Plate(usize, String),
+    /// Estimated from the feet plates and the COM acceleration.
+    Estimated,
+    /// Neither a seat plate nor a loaded floor plate.
+    None,
+}
+
+/// Phases of one trial and the signals they were found on.
+#[derive(Debug, Clone)]
+pub struct TrialPhases {
+    /// Rise onset.
+    pub onset: Option<Boundary>,
+    /// Seat-off.
+    pub seat_off: Option<Boundary>,
+    /// Standing reached.
+    pub standing: Option<Boundary>,
+    /// End of the standing equilibrium (end of record or start of a new movement).
+    pub standing_end_s: f64,
+    /// Start of the seated equilibrium (first quiet frame).
+    pub seated_start_s: f64,
+    /// The four phases plus `Rise`.
+    pub spans: Vec<PhaseSpan>,
+    /// Seat load source.
+    pub seat_source: SeatSource,
+    /// Seat vertical load per frame (N): plate or estimate; NaN without one.
+    pub seat_load: Vec<f64>,
+    /// Feet (floor plates) vertical load per frame (N); NaN without floor plates.
+    pub feet_load: Vec<f64>,
+    /// Whole-body COM speed per frame (m/s).
+    pub com_speed: Vec<f64>,
+    /// Observations for the reader.
+    pub notes: Vec<String>,
+}
+
+impl TrialPhases {
+    /// The span of `phase`.
+    pub fn span(&self, phase: Phase) -> &PhaseSpan {
+        self.spans
+            .iter()
+            .find(|s| s.phase == phase)
+            .expect("every phase has a span")
+    }
+}
+
+/// Bodies that sit on a seat.
+const SEAT_BODIES: [&str; 3] = ["pelvis", "thigh_r", "thigh_l"];
+
+/// Split the trial's assigned plates into the seat (at most one) and the floor plates.
+pub fn seat_and_floor(t: &TrialData) -> (Option<usize>, Vec<usize>) {
+    let assigned: Vec<usize> = (0..t.plates.len())
+        .filter(|&i| t.plates[i].body.is_some())
+        .collect();
+    let by_body = assigned
+        .iter()
+        .copied()
+        .find(|&i| SEAT_BODIES.contains(&t.plates[i].body.as_deref().unwrap_or("")));
+    let floor_z = assigned
+        .iter()
+        .map(|&i| t.plates[i].surface_z())
+        .filter(|z| z.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let seat = by_body.or_else(|| {
+        assigned
+            .iter()
+            .copied()
+            .find(|&i| t.plates[i].surface_z() > floor_z + 0.1)
+    });
+    let floor = assigned.into_iter().filter(|&i| Some(i) != seat).collect();
+    (seat, floor)
+}
+
+/// Runs of consecutive frames where `pred` holds: `(first, last)` inclusive.
+fn runs(n: usize, pred: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for k in 0..n {
+        match (pred(k), start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                out.push((s, k - 1));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((s, n - 1));
+    }
+    out
+}
+
+/// The hinge fits of onset and standing use the moving frames up to this multiple of
+/// the quiet speed.
+const HINGE_SPAN: f64 = 1.0;
+
+/// Which side of the hinge `t₀` the signal rises on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hinge {
+    /// `y = b + c (t − t₀)₊^p`: flat before `t₀` (a movement starting).
+    After,
+    /// `y = b + c (t₀ − t)₊^p`: flat after `t₀` (a movement ending, a seat unloading).
+    Before,
+}
+
+/// Least-squares hinge fit `y ≈ b + c h(t)^p` over the samples `pts`, `h` the positive
+/// part of `t − t₀` ([`Hinge::After`]) or `t₀ − t` ([`Hinge::Before`]): `b, c` in closed
+/// form for each `t₀` of a 0.1 ms grid on `[lo, hi]`, the `t₀` with the smallest residual
+/// and `c > 0` returned. A movement from or to rest with continuous acceleration has
+/// speed `∝ h²` (`p = 2`); a load falling to zero with a finite slope `∝ h` (`p = 1`).
+fn hinge_fit(pts: &[(f64, f64)], side: Hinge, p: i32, lo: f64, hi: f64) -> Option<f64> {
+    if pts.len() < 4 || !(hi > lo) {
+        return None;
+    }
+    let steps = (((hi - lo) / 1e-4).ceil() as usize).clamp(1, 20_000);
+    let mut best: Option<(f64, f64)> = None;
+    for i in 0..=steps {
+        let t0 = lo + (hi - lo) * i as f64 / steps as f64;
+        let (mut n, mut sh, mut shh, mut sy, mut shy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &(t, y) in pts {
+            let d = match side {
+                Hinge::After => t - t0,
+                Hinge::Before => t0 - t,
+            };
+            let h = d.max(0.0).powi(p);
+            n += 1.0;
+            sh += h;
+            shh += h * h;
+            sy += y;
+            shy += h * y;
+        }
+        let det = n * shh - sh * sh;
+        if !(det > 1e-18) {
+            continue;
+        }
+        let c = (n * shy - sh * sy) / det;
+        let b = (sy - c * sh) / n;
+        if !(c > 0.0) {
+            continue;
+        }
+        let mut r = 0.0;
+        for &(t, y) in pts {
+            let d = match side {
+                Hinge::After => t - t0,
+                Hinge::Before => t0 - t,
+            };
+            r += (y - b - c * d.max(0.0).powi(p)).powi(2);
+        }
+        if best.is_none_or(|(rb, _)| r < rb) {
+            best = Some((r, t0));
+        }
+    }
+    best.map(|(_, t0)| t0)
+}
+
+/// COM velocity along a unit direction (zero-mean noise, unlike the speed).
+fn along(t: &TrialData, d: [f64; 3], k: usize) -> f64 {
+    t.com.v[0][k] * d[0] + t.com.v[1][k] * d[1] + t.com.v[2][k] * d[2]
+}
+
+/// Unit direction of the COM velocity at frame `k`.
+fn direction(t: &TrialData, k: usize) -> Option<[f64; 3]> {
+    let v = [t.com.v[0][k], t.com.v[1][k], t.com.v[2][k]];
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (n > 0.0 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
+}
+
+/// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` and `g` (m/s²)
+/// for the seat-load estimate.
+pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhases {
+    let n = t.n_frames();
+    let time = &t.time;
+    let dt = if t.rate_hz > 0.0 {
+        1.0 / t.rate_hz
+    } else {
+        f64::NAN
+    };
+    let min_n = ((p.min_phase_s / dt).round() as usize).max(1);
+    let vq = p.quiet_com_speed_m_s;
+    let speed = t.com.speed();
+    let mut notes = Vec::new();
+    let quiet = |k: usize| speed[k].is_finite() && speed[k] < vq;
+    let quiet_runs: Vec<(usize, usize)> = runs(n, quiet)
+        .into_iter()
+        .filter(|(a, b)| b + 1 - a >= min_n)
+        .collect();
+    // Rise anchor: largest upward COM velocity.
+    let anchor = (0..n)
+        .filter(|&k| t.com.v[2][k].is_finite())
+        .max_by(|&a, &b| t.com.v[2][a].total_cmp(&t.com.v[2][b]));
+    let (seat, floor) = seat_and_floor(t);
+    let feet_load: Vec<f64> = if floor.is_empty() {
+        vec![f64::NAN; n]
+    } else {
+        (0..n)
+            .map(|k| floor.iter().map(|&i| t.plates[i].fz[k]).sum())
+            .collect()
+    };
+    let interp = |k: usize, s: &[f64], level: f64| -> f64 {
+        // Crossing between k-1 and k.
+        if k == 0 || !(s[k - 1] - s[k]).is_finite() || s[k - 1] == s[k] {
+            return time[k];
+        }
+        time[k - 1] + (time[k] - time[k - 1]) * (s[k - 1] - level) / (s[k - 1] - s[k])
+    };
+    let Some(anchor) = anchor else {
+        notes.push("no COM velocity in the tables: no phase can be detected".into());
+        return undetected(n, speed, feet_load, notes);
+    };
+    if !(t.com.v[2][anchor] > vq) {
+        notes.push(format!(
+            "the COM never rises faster than {vq} m/s: no sit-to-stand in this recording"
+        ));
+        return undetected(n, speed, feet_load, notes);
+    }
+    // Standing reached.
+    let stand_run = quiet_runs.iter().copied().find(|(a, _)| *a > anchor);
+    // The refined boundary stays between the threshold crossing and the slowest
+    // frame of the quiet run (a movement cannot end after it is slowest).
+    let slowest = |a: usize, b: usize| {
+        (a..=b)
+            .filter(|&k| speed[k].is_finite())
+            .min_by(|&x, &y| speed[x].total_cmp(&speed[y]))
+            .unwrap_or(a)
+    };
+    let standing = stand_run.map(|(a, b)| {
+        let thr_t = interp(a, &speed, vq);
+        // Hinge fit of the velocity along the approach direction, from the last moving
+        // frame over the quiet run (≤ 0.5 s); kept before the run's slowest frame.
+        let latest = time[slowest(a, b)].min(time[a] + 0.5);
+        let end = (a..=b).take_while(|&k| time[k] <= time[a] + 0.5).last().unwrap_or(a);
+        let mut from = a - 1;
+        while from > 0 && speed[from - 1].is_finite() && speed[from - 1] < HINGE_SPAN * vq {
+            from -= 1;
+        }
+        let fit = direction(t, a - 1).and_then(|d| {
+            let pts: Vec<(f64, f64)> = (from..=end)
+                .map(|k| (time[k], along(t, d, k)))
+                .filter(|q| q.1.is_finite())
+                .collect();
+            hinge_fit(&pts, Hinge::Before, 2, time[a - 1], latest)
+        });
+        match fit {
+            Some(t0) => Boundary {
+                time_s: t0,
+                rule: format!(
+                    "COM speed < {vq} m/s for ≥ {} s; end of motion from a hinge fit v = c (t₀ − t)₊² of the velocity along the approach",
+                    p.min_phase_s
+                ),
+            },
+            None => Boundary {
+                time_s: thr_t,
+                rule: format!(
+                    "COM speed crosses {vq} m/s (quiet for ≥ {} s after)",
+                    p.min_phase_s
+                ),
+            },
+        }
+    });
+    let standing_end_s = match stand_run {
+        Some((_, b)) if b + 1 < n => {
+            notes.push(format!(
+                "the subject moves again from {:.2} s (COM speed ≥ {vq} m/s): the rest of the recording is not analysed",
+                time[b + 1]
+            ));
+            time[b]
+        }
+        Some(_) => time[n - 1],
+        None => f64::NAN,
+    };
+    if standing.is_none() {
+        notes.push(format!(
+            "final standing not reached in the recording (COM speed never stays below {vq} m/s for {} s after the rise)",
+            p.min_phase_s
+        ));
+    }
+    // Seat load.
+    let (seat_source, seat_load) = match seat {
+        Some(i) => (
+            SeatSource::Plate(t.plates[i].number, t.plates[i].name.clone()),
+            t.plates[i].fz.clone(),
+        ),
+        None if !floor.is_empty() => {
+            let w_stand = stand_run.and_then(|(a, b)| {
+                let v: Vec<f64> = (a..=b)
+                    .map(|k| feet_load[k])
+                    .filter(|x| x.is_finite())
+                    .collect();
+                (v.len() >= min_n).then(|| v.iter().sum::<f64>() / v.len() as f64)
+            });
+            let w = w_stand.unwrap_or(mass_kg * g);
+            notes.push(format!(
+                "no seat plate: the seat load is estimated as W (1 + a_z/g) − F_feet with W = {w:.1} N ({}; m g = {:.1} N)",
+                if w_stand.is_some() {
+                    "mean feet load while standing"
+                } else {
+                    "m g"
+                },
+                mass_kg * g
+            ));
+            (
+                SeatSource::Estimated,
+                (0..n)
+                    .map(|k| w * (1.0 + t.com.a[2][k] / g) - feet_load[k])
+                    .collect(),
+            )
+        }
+        None => {
+            notes.push(
+                "no seat plate and no loaded floor plate: seat-off cannot be detected".into(),
+            );
+            (SeatSource::None, vec![f64::NAN; n])
+        }
+    };
+    // Seat-off.
+    let thr = p.seat_off_fz_n;
+    let loaded = |k: usize| seat_load[k].is_finite() && seat_load[k] >= thr;
+    let unloaded = |k: usize| seat_load[k].is_finite() && seat_load[k] < thr;
+    let mut seat_off = None;
+    if seat_source != SeatSource::None {
+        let candidates: Vec<usize> = (min_n..=n.saturating_sub(min_n))
+            .filter(|&k| (k - min_n..k).all(loaded) && (k..k + min_n).all(unloaded))
+            .collect();
+        let best = candidates
+            .iter()
+            .copied()
+            .min_by_key(|&k| (k as i64 - anchor as i64).abs());
+        match best {
+            Some(k) => {
+                // Hinge fit S = b + s (t₀ − t)₊ from where the load falls below 4 S₀
+                // to as long after the crossing (≥ min_phase_s): the instant the seat
+                // load reaches its unloaded level, free of the threshold's lead.
+                let mut lo = k - 1;
+                while lo > 0 && loaded(lo - 1) && seat_load[lo - 1] < 4.0 * thr && k - lo < 50 {
+                    lo -= 1;
+                }
+                let hi = (k + (k - lo).max(min_n)).min(n - 1);
+                let pts: Vec<(f64, f64)> = (lo..=hi)
+                    .map(|j| (time[j], seat_load[j]))
+                    .filter(|q| q.1.is_finite())
+                    .collect();
+                let cross = interp(k, &seat_load, thr);
+                let fit = hinge_fit(&pts, Hinge::Before, 1, cross, time[hi]);
+                let what = match &seat_source {
+                    SeatSource::Plate(num, name) => format!("seat plate {num} ({name})"),
+                    _ => "estimated seat".to_string(),
+                };
+                seat_off = Some(match fit {
+                    Some(t0) => Boundary {
+                        time_s: t0,
+                        rule: format!(
+                            "{what} vertical load falls below {thr} N (loaded ≥ {s} s before, unloaded ≥ {s} s after); unloading instant from a hinge fit S = b + c (t₀ − t)₊ between 4×{thr} N and the unloaded level",
+                            s = p.min_phase_s
+                        ),
+                    },
+                    None => Boundary {
+                        time_s: cross,
+                        rule: format!(
+                            "{what} vertical load falls below {thr} N (loaded ≥ {s} s before, unloaded ≥ {s} s after)",
+                            s = p.min_phase_s
+                        ),
+                    },
+                });
+            }
+            None => {
+                let first_unloaded = (0..min_n.min(n)).all(unloaded);
+                notes.push(if first_unloaded {
+                    format!(
+                        "the seat is unloaded (< {thr} N) from the first frame: seat-off happened before the recording started"
+                    )
+                } else {
+                    format!("no sustained fall of the seat load below {thr} N was found")
+                });
+            }
+        }
+    }
+    // Rise onset.
+    let onset_anchor = seat_off
+        .as_ref()
+        .map(|b| time.partition_point(|&x| x < b.time_s).min(n - 1))
+        .unwrap_or(anchor);
+    let onset_run = quiet_runs
+        .iter()
+        .copied()
+        .rev()
+        .find(|(_, b)| *b < onset_anchor);
+    let onset = onset_run.map(|(a, b)| {
+        let k = b + 1; // first moving frame
+        let thr_t = interp(k, &speed, vq);
+        // Hinge fit of the velocity along the starting direction over the end of the
+        // quiet run (≤ 0.5 s) up to the first moving frame; kept after the run's
+        // slowest frame.
+        let earliest = time[slowest(a, b)].max(time[b] - 0.5);
+        let start = (a..=b).find(|&j| time[j] >= time[b] - 0.5).unwrap_or(a);
+        let mut to = k;
+        while to + 1 < n && speed[to + 1].is_finite() && speed[to + 1] < HINGE_SPAN * vq {
+            to += 1;
+        }
+        let fit = direction(t, k).and_then(|d| {
+            let pts: Vec<(f64, f64)> = (start..=to)
+                .map(|j| (time[j], along(t, d, j)))
+                .filter(|q| q.1.is_finite())
+                .collect();
+            hinge_fit(&pts, Hinge::After, 2, earliest, time[k])
+        });
+        match fit {
+            Some(t0) => Boundary {
+                time_s: t0,
+                rule: format!(
+                    "COM speed < {vq} m/s for ≥ {} s before; start of motion from a hinge fit v = c (t − t₀)₊² of the velocity along the starting direction",
+                    p.min_phase_s
+                ),
+            },
+            None => Boundary {
+                time_s: thr_t,
+                rule: format!(
+                    "COM speed crosses {vq} m/s (quiet for ≥ {} s before)",
+                    p.min_phase_s
+                ),
+            },
+        }
+    });
+    if onset.is_none() {
+        notes.push(format!(
+            "no initial seated equilibrium in the recording (COM speed not below {vq} m/s for {} s before the rise): the recording starts during the movement",
+            p.min_phase_s
+        ));
+    }
+    let seated_start_s = onset_run.map(|(a, _)| time[a]).unwrap_or(f64::NAN);
+    // Consistency: onset < seat-off < standing.
+    if let (Some(o), Some(s)) = (&onset, &seat_off)
+        && !(o.time_s < s.time_s)
+    {
+        notes.push(format!(
+            "rise onset ({:.3} s) is not before seat-off ({:.3} s)",
+            o.time_s, s.time_s
+        ));
+    }
+    if let (Some(s), Some(st)) = (&seat_off, &standing)
+        && !(s.time_s < st.time_s)
+    {
+        notes.push(format!(
+            "seat-off ({:.3} s) is not before standing ({:.3} s)",
+            s.time_s, st.time_s
+        ));
+    }
+    let t_first = time.first().copied().unwrap_or(f64::NAN);
+    let t_last = time.last().copied().unwrap_or(f64::NAN);
+    let seat_unloaded_at_start =
+        seat_source != SeatSource::None && seat_off.is_none() && (0..min_n.min(n)).all(unloaded);
+    // The recording starts in motion when no quiet run precedes the rise.
+    let starts_moving = onset.is_none();
+    let ot = onset.as_ref().map(|b| b.time_s);
+    let st = seat_off.as_ref().map(|b| b.time_s);
+    let sd = standing.as_ref().map(|b| b.time_s);
+    let rule = |b: &Option<Boundary>, what: &str| {
+        b.as_ref()
+            .map(|b| format!("{what}: {}", b.rule))
+            .unwrap_or_else(|| format!("{what}: not detected"))
+    };
+    // (start, start is real, end, end is real)
+    let span = |phase, start: Option<(f64, bool)>, end: Option<(f64, bool)>, note: String| match (
+        start, end,
+    ) {
+        (Some((a, ra)), Some((b, rb))) if a.is_finite() && b.is_finite() && b > a => PhaseSpan {
+            phase,
+            start_s: a,
+            end_s: b,
+            status: if ra && rb {
+                Status::Complete
+            } else {
+                Status::Partial
+            },
+            note,
+        },
+        _ => PhaseSpan {
+            phase,
+            start_s: f64::NAN,
+            end_s: f64::NAN,
+            status: Status::Missing,
+            note,
+        },
+    };
+    let first = Some((t_first, false));
+    let last = Some((t_last, false));
+    let real = |x: Option<f64>| x.map(|v| (v, true));
+    let start_note = "start: first frame (the phase began before the recording)";
+    let end_note = "end: last frame (the phase ends after the recording)";
+    let t1_start = match (ot, seat_unloaded_at_start) {
+        (Some(o), _) => Some((o, true)),
+        (None, false) if starts_moving && seat_source != SeatSource::None => first,
+        _ => None,
+    };
+    let t2_start = match st {
+        Some(s) => Some((s, true)),
+        None if seat_unloaded_at_start => first,
+        None => None,
+    };
+    let t2_end = match sd {
+        Some(s) => Some((s, true)),
+        None if t2_start.is_some() => last,
+        None => None,
+    };
+    let rise_start = real(ot).or(if starts_moving { first } else { None });
+    let rise_end = real(sd).or(last);
+    let spans = vec![
+        span(
+            Phase::Seated,
+            onset_run.map(|_| (seated_start_s, true)),
+            real(ot),
+            rule(&onset, "end = rise onset"),
+        ),
+        span(
+            Phase::Transient1,
+            t1_start,
+            real(st),
+            format!(
+                "{}; {}",
+                if ot.is_none() && t1_start.is_some() {
+                    start_note.to_string()
+                } else {
+                    rule(&onset, "start")
+                },
+                if seat_unloaded_at_start {
+                    "the seat is unloaded from the first frame: transient 1 is not in the recording"
+                        .to_string()
+                } else {
+                    rule(&seat_off, "end")
+                }
+            ),
+        ),
+        span(
+            Phase::Transient2,
+            t2_start,
+            t2_end,
+            format!(
+                "{}; {}",
+                if st.is_none() && t2_start.is_some() {
+                    start_note.to_string()
+                } else {
+                    rule(&seat_off, "start")
+                },
+                if sd.is_none() && t2_end.is_some() {
+                    end_note.to_string()
+                } else {
+                    rule(&standing, "end")
+                }
+            ),
+        ),
+        span(
+            Phase::Standing,
+            real(sd),
+            Some((standing_end_s, true)),
+            format!("{}; end: end of the quiet run", rule(&standing, "start")),
+        ),
+        span(
+            Phase::Rise,
+            rise_start,
+            rise_end,
+            format!(
+                "{}; {}",
+                if ot.is_none() {
+                    start_note.to_string()
+                } else {
+                    rule(&onset, "start")
+                },
+                if sd.is_none() {
+                    end_note.to_string()
+                } else {
+                    rule(&standing, "end")
+                }
+            ),
+        ),
+    ];
+    TrialPhases {
+        onset,
+        seat_off,
+        standing,
+        standing_end_s,
+        seated_start_s,
+        spans,
+        seat_source,
+        seat_load,
+        feet_load,
+        com_speed: speed,
+        notes,
+    }
+}
+
+fn undetected(n: usize, speed: Vec<f64>, feet_load: Vec<f64>, notes: Vec<String>) -> TrialPhases {
+    let spans = [
+        Phase::Seated,
+        Phase::Transient1,
+        Phase::Transient2,
+        Phase::Standing,
+        Phase::Rise,
+    ]
+    .into_iter()
+    .map(|phase| PhaseSpan {
+        phase,
+        start_s: f64::NAN,
+        end_s: f64::NAN,
+        status: Status::Missing,
+        note: "not detected".into(),
+    })
+    .collect();
+    TrialPhases {
+        onset: None,
+        seat_off: None,
+        standing: None,
+        standing_end_s: f64::NAN,
+        seated_start_s: f64::NAN,
+        spans,
+        seat_source: SeatSource::None,
+        seat_load: vec![f64::NAN; n],
+        feet_load,
+        com_speed: speed,
+        notes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::data::{ComSeries, PlateData};
+    use super::*;
+
+    #[test]
+    fn hinge_fit_recovers_a_quadratic_start_and_a_linear_unloading() {
+        let time: Vec<f64> = (0..300).map(|k| k as f64 / 100.0).collect();
+        let start: Vec<(f64, f64)> = time
+            .iter()
+            .map(|&t| (t, 0.01 + 0.8 * (t - 1.0034).max(0.0).powi(2)))
+            .collect();
+        let t0 = hinge_fit(&start[50..130], Hinge::After, 2, 0.5, 1.3).unwrap();
+        assert!((t0 - 1.0034).abs() < 1.5e-4, "{t0}");
+        let unload: Vec<(f64, f64)> = time
+            .iter()
+            .map(|&t| (t, 3.0 + 900.0 * (1.4571 - t).max(0.0)))
+            .collect();
+        let t0 = hinge_fit(&unload[120..170], Hinge::Before, 1, 1.2, 1.7).unwrap();
+        assert!((t0 - 1.4571).abs() < 1.5e-4, "{t0}");
+    }
+
+    /// A trial with a minimum-jerk rise: forward COM motion from the onset, upward from
+    /// 20 % of the rise, seat load `F0 (1 − (u/u_so)²)` until seat-off; noisy COM
+    /// positions and seat force filtered as the pipeline does (6 Hz zero-phase) and
+    /// differentiated.
+    fn synthetic(rise_s: f64) -> (TrialData, [f64; 3]) {
+        use crate::signal::{Butterworth, ButterworthSpec};
+        let (fs, n, t0, m, g) = (100.0, 600, 1.003, 70.0, 9.81);
+        let so = t0 + 0.35 * rise_s;
+        let end = t0 + rise_s;
+        let mj = |u: f64| {
+            let u = u.clamp(0.0, 1.0);
+            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        };
+        let mut seed = 12345u64;
+        let mut noise = || {
+            // Sum of uniforms ≈ Gaussian, SD 1.
+            let mut s = 0.0;
+            for _ in 0..12 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                s += (seed >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            s - 6.0
+        };
+        let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
+        let x: Vec<f64> = time
+            .iter()
+            .map(|&t| 0.25 * mj((t - t0) / (0.6 * rise_s)) + 3e-4 * noise())
+            .collect();
+        let z: Vec<f64> = time
+            .iter()
+            .map(|&t| 0.55 + 0.4 * mj((t - t0 - 0.2 * rise_s) / (0.8 * rise_s)) + 3e-4 * noise())
+            .collect();
+        let f = Butterworth::new(ButterworthSpec::lowpass(2, 6.0).zero_phase_3db(), fs).unwrap();
+        let (x, z) = (f.filtfilt(&x).unwrap(), f.filtfilt(&z).unwrap());
+        let d = |v: &[f64]| crate::signal::first_derivative(v, fs).unwrap();
+        let (vx, vz) = (d(&x), d(&z));
+        let (ax, az) = (d(&vx), d(&vz));
+        let f0 = 0.6 * m * g;
+        let seat: Vec<f64> = time
+            .iter()
+            .map(|&t| {
+                let u = (t - t0) / (so - t0);
+                (if t <= t0 {
+                    f0
+                } else if t < so {
+                    f0 * (1.0 - u * u)
+                } else {
+                    0.0
+                }) + 0.5 * noise()
+            })
+            .collect();
+        let seat = f.filtfilt(&seat).unwrap();
+        let feet: Vec<f64> = (0..n).map(|k| m * (g + az[k]) - seat[k]).collect();
+        let zeros = vec![0.0; n];
+        let plate = |number: usize, body: &str, fz: Vec<f64>, h: f64| PlateData {
+            number,
+            name: format!("FP{number}"),
+            body: Some(body.into()),
+            cop: [zeros.clone(), zeros.clone(), vec![h; n]],
+            fz,
+        };
+        let t = TrialData {
+            name: "synthetic".into(),
+            subject: "S".into(),
+            condition: "c".into(),
+            dir: std::path::PathBuf::new(),
+            time,
+            rate_hz: fs,
+            com: ComSeries {
+                p: [x, zeros.clone(), z],
+                v: [vx, zeros.clone(), vz],
+                a: [ax, zeros.clone(), az],
+            },
+            body_com: Default::default(),
+            plates: vec![
+                plate(1, "foot_l", feet, 0.0),
+                plate(2, "pelvis", seat, 0.45),
+            ],
+            global_cop: Default::default(),
+            loads: Default::default(),
+            kinematics: Default::default(),
+            fit: Default::default(),
+            summary: serde_json::Value::Null,
+        };
+        (t, [t0, so, end])
+    }
+
+    #[test]
+    fn phases_of_a_minimum_jerk_rise_are_within_two_frames() {
+        for rise in [1.35, 2.7] {
+            let (t, [onset, so, end]) = synthetic(rise);
+            let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+            let d = |b: &Option<Boundary>, truth: f64| (b.as_ref().unwrap().time_s - truth) * 100.0;
+            let (a, b, c) = (d(&p.onset, onset), d(&p.seat_off, so), d(&p.standing, end));
+            eprintln!("rise {rise} s: onset {a:+.2}, seat-off {b:+.2}, standing {c:+.2} frames");
+            assert!(
+                a.abs() <= 2.0 && b.abs() <= 2.0 && c.abs() <= 2.0,
+                "{:?}",
+                p.notes
+            );
+            for ph in Phase::ALL {
+                assert_eq!(p.span(ph).status, Status::Complete, "{ph:?}");
+            }
+            assert_eq!(p.seat_source, SeatSource::Plate(2, "FP2".into()));
+        }
+    }
+
+    #[test]
+    fn runs_are_inclusive() {
+        let v = [1, 1, 0, 1, 1, 1, 0];
+        assert_eq!(runs(7, |k| v[k] == 1), vec![(0, 1), (3, 5)]);
+    }
+}
