@@ -17,6 +17,8 @@
 //!   moment, centre of pressure and free moment in the lab frame.
 //! * [`table`] — tidy tables, atomic CSV and OpenSim `.mot` writers.
 //! * [`pipeline`] — stages that turn results into tables.
+//! * [`imu`] — IMU fusion, sync, sensor-to-segment calibration, arm angles and torques.
+//! * [`study`] — the IMU arm study (seed 002): `study.toml`, runner, tables, report.
 //! * [`cli`] — the thin command-line layer (`biodyn …`).
 //!
 //! Everything inside is SI (m, kg, s, N, N·m, rad).
@@ -29,10 +31,12 @@
 pub mod cli;
 pub mod dynamics;
 pub mod forceplate;
+pub mod imu;
 pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod pipeline;
 pub mod signal;
 pub mod spatial;
+pub mod study;
 pub mod table;

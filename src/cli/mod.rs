@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod arm;
 mod id;
 mod ik;
 pub mod inspect;
@@ -42,6 +43,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Print the resolved plan of a session (no computation).
     Plan(run::PlanArgs),
+    /// IMU arm study (seed 002): `arm report STUDY_DIR`, `arm synth --out DIR`.
+    Arm(arm::ArmArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -58,5 +61,6 @@ where
         Command::Id(args) => id::run(args).map(|()| ExitCode::SUCCESS),
         Command::Run(args) => run::run(&args),
         Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
+        Command::Arm(args) => arm::run(args),
     }
 }

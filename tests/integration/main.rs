@@ -8,6 +8,7 @@ mod consistency;
 mod golden_mujoco;
 mod golden_pinocchio;
 mod ik;
+mod imu_arm;
 mod ik_cli;
 mod ingest_broken;
 mod ingest_c3d_all;
