@@ -35,6 +35,55 @@ pub struct StreamReport {
     pub max_gap_s: f64,
 }
 
+/// Per sensor: the worst of its streams (streams of one device usually share their
+/// time stamps, so their defects are not added up).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorSyncSummary {
+    /// Sensor name.
+    pub sensor: String,
+    /// Out-of-order samples.
+    pub out_of_order: usize,
+    /// Duplicate time stamps.
+    pub duplicates: usize,
+    /// Non-finite rows.
+    pub non_finite: usize,
+    /// Dropped samples.
+    pub dropped: usize,
+    /// Longest gap (s).
+    pub max_gap_s: f64,
+}
+
+/// Summarise stream reports per sensor (in first-appearance order).
+pub fn summarise(reports: &[StreamReport]) -> Vec<SensorSyncSummary> {
+    let mut out: Vec<SensorSyncSummary> = Vec::new();
+    for r in reports {
+        let k = match out.iter().position(|s| s.sensor == r.sensor) {
+            Some(k) => k,
+            None => {
+                out.push(SensorSyncSummary {
+                    sensor: r.sensor.clone(),
+                    out_of_order: 0,
+                    duplicates: 0,
+                    non_finite: 0,
+                    dropped: 0,
+                    max_gap_s: 0.0,
+                });
+                out.len() - 1
+            }
+        };
+        let s = &mut out[k];
+        s.out_of_order = s.out_of_order.max(r.out_of_order);
+        s.duplicates = s.duplicates.max(r.duplicates);
+        s.non_finite = s.non_finite.max(r.non_finite);
+        // The magnetometer often runs slower: its gaps are not the inertial ones.
+        if r.stream != "magnetometer" {
+            s.dropped = s.dropped.max(r.dropped);
+            s.max_gap_s = s.max_gap_s.max(r.max_gap_s);
+        }
+    }
+    out
+}
+
 /// One sensor on the common grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SyncedSensor {

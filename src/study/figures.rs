@@ -189,9 +189,33 @@ fn draw_panel(
         }
     }
     if any_label {
+        // The legend goes into the corner with the fewest data points.
+        let corner = |right: bool, top: bool| -> usize {
+            let (fx, fy) = (0.3, 0.4);
+            p.series
+                .iter()
+                .flat_map(|s| s.xy.iter())
+                .filter(|(x, y)| {
+                    let u = (x - x0) / (x1 - x0);
+                    let v = (y - y0) / (y1 - y0);
+                    (if right { u > 1.0 - fx } else { u < fx })
+                        && (if top { v > 1.0 - fy } else { v < fy })
+                })
+                .count()
+        };
+        let pos = [
+            (SeriesLabelPosition::UpperRight, corner(true, true)),
+            (SeriesLabelPosition::UpperLeft, corner(false, true)),
+            (SeriesLabelPosition::LowerRight, corner(true, false)),
+            (SeriesLabelPosition::LowerLeft, corner(false, false)),
+        ]
+        .into_iter()
+        .min_by_key(|c| c.1)
+        .map(|c| c.0)
+        .unwrap_or(SeriesLabelPosition::UpperRight);
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(pos)
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(150, 150, 150))
             .label_font(("sans-serif", 13))

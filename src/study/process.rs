@@ -9,7 +9,7 @@ use crate::imu::angles::{PlanarAngles, joint_angles_3d, planar_angles, segment_o
 use crate::imu::arm::{ArmDynamics, HeldObject, TorqueParts};
 use crate::imu::calibration::{ArmCalibration, calibrate_arm};
 use crate::imu::fusion::{fuse_from, gyro_bias, initial_orientation};
-use crate::imu::sync::{StreamReport, synchronise};
+use crate::imu::sync::{SensorSyncSummary, StreamReport, summarise, synchronise};
 use crate::io::imu::ImuSensor;
 use crate::model::bsp::SubjectTable;
 use crate::signal::{Butterworth, ButterworthSpec, first_derivative, second_derivative};
@@ -55,6 +55,8 @@ pub struct TrialOutput {
     pub start_device_s: f64,
     /// Time-stamp report per stream.
     pub sync: Vec<StreamReport>,
+    /// The same per sensor (worst stream).
+    pub sync_sensors: Vec<SensorSyncSummary>,
     /// `device` or `fused`.
     pub orientation_used: &'static str,
     /// `gyro` or `angles`.
@@ -129,19 +131,35 @@ pub fn process_trial(
         ));
     }
     let mut notes = Vec::new();
-    for r in &synced.reports {
-        if r.out_of_order + r.duplicates + r.dropped + r.non_finite > 0 {
-            notes.push(format!(
-                "{} {}: {} out-of-order, {} duplicate, {} dropped, {} non-finite samples (longest gap {:.1} ms)",
+    let sync_summary = summarise(&synced.reports);
+    let defects: Vec<String> = sync_summary
+        .iter()
+        .filter(|r| r.out_of_order + r.duplicates + r.dropped + r.non_finite > 0)
+        .map(|r| {
+            let mut parts = Vec::new();
+            for (n, what) in [
+                (r.dropped, "dropped"),
+                (r.out_of_order, "out of order"),
+                (r.duplicates, "duplicated"),
+                (r.non_finite, "non-finite"),
+            ] {
+                if n > 0 {
+                    parts.push(format!("{n} {what}"));
+                }
+            }
+            format!(
+                "{} {} (longest gap {:.1} ms)",
                 r.sensor,
-                r.stream,
-                r.out_of_order,
-                r.duplicates,
-                r.dropped,
-                r.non_finite,
+                parts.join(", "),
                 1e3 * r.max_gap_s
-            ));
-        }
+            )
+        })
+        .collect();
+    if !defects.is_empty() {
+        notes.push(format!(
+            "time stamps repaired, samples: {}",
+            defects.join("; ")
+        ));
     }
     let mut bias = [[0.0; 3]; 3];
     let bias_v: Vec<Vector3<f64>> = synced
@@ -286,6 +304,7 @@ pub fn process_trial(
         time_s: synced.time_s,
         start_device_s: synced.start_device_s,
         sync: synced.reports,
+        sync_sensors: sync_summary,
         orientation_used: if use_device { "device" } else { "fused" },
         derivatives_used: if use_gyro { "gyro" } else { "angles" },
         gyro_bias: bias,

@@ -446,8 +446,8 @@ pub fn render_html(inp: &ReportInput) -> String {
                     m[0],
                     m[1],
                     m[2],
-                    o.sync.iter().map(|r| r.dropped).sum::<usize>(),
-                    o.sync.iter().map(|r| r.out_of_order).sum::<usize>(),
+                    o.sync_sensors.iter().map(|r| r.dropped).sum::<usize>(),
+                    o.sync_sensors.iter().map(|r| r.out_of_order).sum::<usize>(),
                     o.closed_vs_rnea_nm
                 );
             }

@@ -249,6 +249,7 @@ fn write_outputs(
             "peaks_nm": t.result.as_ref().ok().map(|o| o.peaks.map(|p| p.0)),
             "calibration": t.result.as_ref().ok().map(|o| &o.calibration),
             "sync": t.result.as_ref().ok().map(|o| &o.sync),
+            "sync_per_sensor": t.result.as_ref().ok().map(|o| &o.sync_sensors),
             "gyro_bias_rad_s": t.result.as_ref().ok().map(|o| o.gyro_bias),
             "closed_form_vs_rnea_nm": t.result.as_ref().ok().map(|o| o.closed_vs_rnea_nm),
             "notes": t.result.as_ref().ok().map(|o| &o.notes),

@@ -423,15 +423,15 @@ pub fn quality_table(runs: &[TrialRun]) -> Table {
     }
     t.push(
         "dropped_samples",
-        col_i(&|o| o.sync.iter().map(|r| r.dropped as i64).sum()),
+        col_i(&|o| o.sync_sensors.iter().map(|r| r.dropped as i64).sum()),
     )
     .push(
         "out_of_order_samples",
-        col_i(&|o| o.sync.iter().map(|r| r.out_of_order as i64).sum()),
+        col_i(&|o| o.sync_sensors.iter().map(|r| r.out_of_order as i64).sum()),
     )
     .push(
         "duplicate_samples",
-        col_i(&|o| o.sync.iter().map(|r| r.duplicates as i64).sum()),
+        col_i(&|o| o.sync_sensors.iter().map(|r| r.duplicates as i64).sum()),
     )
     .push("closed_form_vs_rnea_nm", col_f(&|o| o.closed_vs_rnea_nm))
     .push("seconds", f(runs.iter().map(|r| r.seconds).collect()));

@@ -428,7 +428,7 @@ fn synthetic_study_recovers_angles_and_torques_from_device_quaternions() {
         assert_eq!(o.orientation_used, "device");
         assert!(o.closed_vs_rnea_nm <= 1e-9, "{}", o.closed_vs_rnea_nm);
         // The generator drops 1–3 samples per sensor and swaps rows in some files.
-        let dropped: usize = o.sync.iter().map(|x| x.dropped).sum();
+        let dropped: usize = o.sync_sensors.iter().map(|x| x.dropped).sum();
         assert!(dropped >= 3, "dropped samples not reported: {dropped}");
         assert!(o.calibration.plane.planarity > 0.99);
     }
@@ -860,4 +860,38 @@ fn fusion_speed() {
         n as f64 / dt / 1e6
     );
     assert_eq!(q.len(), n);
+}
+
+#[test]
+fn shipped_sample_study_is_the_generator_output_and_the_cli_reports_it() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sample_data/imu_arm_study");
+    let synth = generate(&SynthConfig::default());
+    for (rel, text) in &synth.files {
+        let on_disk = std::fs::read_to_string(root.join(rel))
+            .unwrap_or_else(|e| panic!("{}: {e}", rel.display()));
+        assert!(
+            on_disk == *text,
+            "{} differs from `biodyn arm synth` output",
+            rel.display()
+        );
+    }
+    let out = tmpdir("cli");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_biodyn"))
+        .args(["arm", "report", "--quiet"])
+        .arg(&root)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        stdout.contains("15 of 15 trials processed") && stdout.contains("rank 1:"),
+        "{stdout}"
+    );
+    assert!(out.join("report.html").is_file());
 }
