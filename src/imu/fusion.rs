@@ -19,8 +19,11 @@
 //! ```
 //!
 //! (radial part from `f`'s `|q|²` scaling, tangent part from a sensor-frame rotation
-//! perturbation). It equals Madgwick's `Jᵀ f` term for term; the test
-//! `gradient_matches_numerical_jacobian` checks it against central differences of `f`.
+//! perturbation): the exact gradient of the quaternion-product form of his objective
+//! (his eq. 25); the test `gradient_matches_numerical_jacobian` checks it against
+//! central differences of `f`. His listing's expanded polynomials (eqs. 29–31) use
+//! `|q| = 1` inside `f`, which leaves the tangent part unchanged but not the radial one,
+//! so the normalised step of the listing is slightly different.
 //! The earth magnetic reference is `b = (√(h_x² + h_y²), 0, h_z)` with `h = R(q) m`
 //! (his eq. 45–46), so the magnetometer only informs heading and the local dip.
 
@@ -282,57 +285,54 @@ pub struct DeviceComparison {
 }
 
 /// Compare fused orientations with the device's (same grid), skipping the first
-/// `skip` samples. The device convention (sensor → earth or its conjugate) is chosen
-/// by the smaller inclination difference.
+/// `skip` samples. The device convention (sensor → earth or its conjugate) is the one
+/// that agrees better once the constant offset between the two earth frames is removed.
 pub fn compare_with_device(
     fused: &[UnitQuaternion<f64>],
     device: &[UnitQuaternion<f64>],
     skip: usize,
 ) -> DeviceComparison {
     let n = fused.len().min(device.len());
-    let pairs: Vec<(UnitQuaternion<f64>, UnitQuaternion<f64>)> =
-        (skip.min(n)..n).map(|i| (fused[i], device[i])).collect();
-    let tilt = |conj: bool| -> (f64, f64) {
-        let mut s = 0.0;
-        let mut mx = 0.0f64;
-        for (f, d) in &pairs {
-            let d = if conj { d.inverse() } else { *d };
-            let t = tilt_between(f, &d);
-            s += t * t;
-            mx = mx.max(t);
-        }
-        ((s / pairs.len().max(1) as f64).sqrt(), mx)
-    };
-    let (t0, m0) = tilt(false);
-    let (t1, m1) = tilt(true);
-    let conj = t1 < t0;
-    let (rms_tilt, max_tilt) = if conj { (t1, m1) } else { (t0, m0) };
-    let dev: Vec<UnitQuaternion<f64>> = pairs
-        .iter()
-        .map(|(_, d)| if conj { d.inverse() } else { *d })
-        .collect();
-    let rms = |off: &UnitQuaternion<f64>| -> f64 {
-        let s: f64 = pairs
+    let f = &fused[skip.min(n)..n];
+    let one = |conj: bool| -> DeviceComparison {
+        let dev: Vec<UnitQuaternion<f64>> = device[skip.min(n)..n]
+            .iter()
+            .map(|d| if conj { d.inverse() } else { *d })
+            .collect();
+        let m = f.len().max(1) as f64;
+        let rms = |off: &UnitQuaternion<f64>| -> f64 {
+            let s: f64 = f
+                .iter()
+                .zip(&dev)
+                .map(|(a, d)| angle_between(a, &(off * d)).powi(2))
+                .sum();
+            (s / m).sqrt()
+        };
+        let offsets: Vec<UnitQuaternion<f64>> =
+            f.iter().zip(&dev).map(|(a, d)| a * d.inverse()).collect();
+        let off = crate::imu::calibration::mean_orientation(&offsets).unwrap_or_default();
+        let tilts: Vec<f64> = f
             .iter()
             .zip(&dev)
-            .map(|((f, _), d)| angle_between(f, &(off * d)).powi(2))
-            .sum();
-        (s / pairs.len().max(1) as f64).sqrt()
+            .map(|(a, d)| tilt_between(a, d))
+            .collect();
+        DeviceComparison {
+            samples: f.len(),
+            rms_angle_deg: rms(&UnitQuaternion::identity()).to_degrees(),
+            rms_angle_aligned_deg: rms(&off).to_degrees(),
+            earth_offset_deg: off.angle().to_degrees(),
+            rms_tilt_deg: (tilts.iter().map(|t| t * t).sum::<f64>() / m)
+                .sqrt()
+                .to_degrees(),
+            max_tilt_deg: tilts.iter().cloned().fold(0.0, f64::max).to_degrees(),
+            device_conjugated: conj,
+        }
     };
-    let offsets: Vec<UnitQuaternion<f64>> = pairs
-        .iter()
-        .zip(&dev)
-        .map(|((f, _), d)| f * d.inverse())
-        .collect();
-    let off = crate::imu::calibration::mean_orientation(&offsets).unwrap_or_default();
-    DeviceComparison {
-        samples: pairs.len(),
-        rms_angle_deg: rms(&UnitQuaternion::identity()).to_degrees(),
-        rms_angle_aligned_deg: rms(&off).to_degrees(),
-        earth_offset_deg: off.angle().to_degrees(),
-        rms_tilt_deg: rms_tilt.to_degrees(),
-        max_tilt_deg: max_tilt.to_degrees(),
-        device_conjugated: conj,
+    let (a, b) = (one(false), one(true));
+    if b.rms_angle_aligned_deg < a.rms_angle_aligned_deg {
+        b
+    } else {
+        a
     }
 }
 
