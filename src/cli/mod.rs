@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod arm;
 mod id;
 mod ik;
 pub mod inspect;
@@ -45,6 +46,8 @@ pub enum Command {
     Plan(run::PlanArgs),
     /// Reports from a session's tables: `report sts SESSION_DIR` (sit-to-stand).
     Report(report::ReportArgs),
+    /// IMU arm study (seed 002): `arm report STUDY_DIR`, `arm synth --out DIR`.
+    Arm(arm::ArmArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -62,5 +65,6 @@ where
         Command::Run(args) => run::run(&args),
         Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
         Command::Report(args) => report::run(&args),
+        Command::Arm(args) => arm::run(args),
     }
 }
