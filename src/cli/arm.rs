@@ -67,7 +67,7 @@ pub fn run(args: ArmArgs) -> Result<ExitCode> {
     }
 }
 
-fn report(a: &ReportArgs) -> Result<ExitCode> {
+pub fn report(a: &ReportArgs) -> Result<ExitCode> {
     let run = run_study(
         &a.study,
         &RunOptions {

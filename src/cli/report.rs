@@ -23,6 +23,9 @@ pub enum ReportKind {
     /// joint efforts, stick figures; HTML with SVG figures plus CSV/Parquet tables. Runs
     /// the pipeline first when its outputs are missing or stale.
     Sts(StsArgs),
+    /// IMU arm study (seed 002): angles, `arm3` torques, Table I, consistency and a
+    /// ranking of the subjects; HTML with SVG figures plus CSV/Parquet tables.
+    Arm(super::arm::ReportArgs),
 }
 
 /// `biodyn report sts`.
@@ -50,6 +53,7 @@ pub struct StsArgs {
 pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     match &args.kind {
         ReportKind::Sts(a) => sts(a),
+        ReportKind::Arm(a) => super::arm::report(a),
     }
 }
 
