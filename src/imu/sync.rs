@@ -31,7 +31,7 @@ pub struct StreamReport {
     pub non_finite: usize,
     /// Samples missing from the gaps longer than 1.5 median steps.
     pub dropped: usize,
-    /// Longest interval between consecutive samples (s).
+    /// Longest interval between consecutive time stamps (s).
     pub max_gap_s: f64,
 }
 
@@ -123,30 +123,29 @@ fn clean<T: Clone>(
     finite: impl Fn(&T) -> bool,
 ) -> (Vec<f64>, Vec<T>, StreamReport) {
     let out_of_order = t.windows(2).filter(|w| w[1] < w[0]).count();
-    let mut idx: Vec<usize> = (0..t.len().min(v.len())).collect();
-    let non_finite = idx
-        .iter()
-        .filter(|&&i| !t[i].is_finite() || !finite(&v[i]))
-        .count();
-    idx.retain(|&i| t[i].is_finite() && finite(&v[i]));
+    let mut idx: Vec<usize> = (0..t.len().min(v.len()))
+        .filter(|&i| t[i].is_finite())
+        .collect();
     idx.sort_by(|&a, &b| t[a].total_cmp(&t[b]));
-    let mut ts = Vec::with_capacity(idx.len());
-    let mut vs = Vec::with_capacity(idx.len());
+    // Duplicates and gaps from the time stamps alone; rows with non-finite values are
+    // removed after that (counted once, as non-finite, not again as dropped).
+    let mut kept: Vec<usize> = Vec::with_capacity(idx.len());
     let mut duplicates = 0;
     for i in idx {
-        if ts.last() == Some(&t[i]) {
+        if kept.last().is_some_and(|&j| t[j] == t[i]) {
             duplicates += 1;
-            continue;
+        } else {
+            kept.push(i);
         }
-        ts.push(t[i]);
-        vs.push(v[i].clone());
     }
-    let mut dts: Vec<f64> = ts.windows(2).map(|w| w[1] - w[0]).collect();
+    let stamps: Vec<f64> = kept.iter().map(|&i| t[i]).collect();
+    let mut dts: Vec<f64> = stamps.windows(2).map(|w| w[1] - w[0]).collect();
     let max_gap_s = dts.iter().cloned().fold(0.0, f64::max);
     dts.sort_by(f64::total_cmp);
     let med = dts.get(dts.len() / 2).copied().unwrap_or(f64::NAN);
     let dropped = if med > 0.0 {
-        ts.windows(2)
+        stamps
+            .windows(2)
             .map(|w| w[1] - w[0])
             .filter(|&d| d > 1.5 * med)
             .map(|d| ((d / med).round() as usize).saturating_sub(1))
@@ -154,6 +153,14 @@ fn clean<T: Clone>(
     } else {
         0
     };
+    let non_finite = t.len().min(v.len())
+        - t.iter().take(v.len()).filter(|x| x.is_finite()).count()
+        + kept.iter().filter(|&&i| !finite(&v[i])).count();
+    let (ts, vs): (Vec<f64>, Vec<T>) = kept
+        .iter()
+        .filter(|&&i| finite(&v[i]))
+        .map(|&i| (t[i], v[i].clone()))
+        .unzip();
     let report = StreamReport {
         sensor: sensor.to_string(),
         stream,

@@ -298,12 +298,13 @@ pub fn render_html(inp: &ReportInput) -> String {
     let n_ok = inp.trials.iter().filter(|t| t.result.is_ok()).count();
     let _ = writeln!(
         h,
-        "<p id=\"summary\">{} of {} trials processed; {} subjects; common clock {} Hz; orientation source <code>{:?}</code>; angle low-pass {} Hz (zero-phase Butterworth, order {} per pass). Written by biodyn {} (<code>biodyn arm report</code>).</p>",
+        "<p id=\"summary\">{} of {} trials processed; {} subjects; common clock {} Hz; orientation source <code>{:?}</code>; joint rates from <code>{:?}</code>; low-pass {} Hz (zero-phase Butterworth, order {} per pass). Written by biodyn {} (<code>biodyn arm report</code>).</p>",
         n_ok,
         inp.trials.len(),
         study.config.subjects.len(),
         study.config.study.rate_hz,
         study.config.study.orientation,
+        study.config.study.derivatives,
         study.config.study.cutoff_hz,
         study.config.study.filter_order,
         env!("CARGO_PKG_VERSION")
@@ -426,7 +427,7 @@ pub fn render_html(inp: &ReportInput) -> String {
     // Quality.
     let _ = writeln!(
         h,
-        "<h2>Trials: orientation, calibration, plane of motion, synchronisation</h2>\n<table id=\"quality\"><thead><tr><th>subject</th><th>trial</th><th>status</th><th>frames</th><th>orientation</th><th>planarity</th><th>plane tilt (deg)</th><th>max out-of-plane (deg)</th><th>misalignment UA/LA/H (deg)</th><th>dropped / out-of-order samples</th><th>|closed form − RNEA| (N·m)</th></tr></thead><tbody>"
+        "<h2>Trials: orientation, calibration, plane of motion, synchronisation</h2>\n<table id=\"quality\"><thead><tr><th>subject</th><th>trial</th><th>status</th><th>frames</th><th>orientation / rates</th><th>planarity</th><th>plane tilt (deg)</th><th>max out-of-plane (deg)</th><th>misalignment UA/LA/H (deg)</th><th>dropped / out-of-order samples</th><th>|closed form − RNEA| (N·m)</th></tr></thead><tbody>"
     );
     for t in inp.trials {
         match &t.result {
@@ -435,11 +436,12 @@ pub fn render_html(inp: &ReportInput) -> String {
                 let m = o.calibration.segments.map(|s| s.misalignment_deg);
                 let _ = writeln!(
                     h,
-                    "<tr><td>{}</td><td>{}</td><td>ok</td><td class=\"num\">{}</td><td>{}</td>{}{}{}<td class=\"num\">{:.1} / {:.1} / {:.1}</td><td class=\"num\">{} / {}</td><td class=\"num\">{:.1e}</td></tr>",
+                    "<tr><td>{}</td><td>{}</td><td>ok</td><td class=\"num\">{}</td><td>{} / {}</td>{}{}{}<td class=\"num\">{:.1} / {:.1} / {:.1}</td><td class=\"num\">{} / {}</td><td class=\"num\">{:.1e}</td></tr>",
                     esc(&t.planned.subject_id),
                     esc(&t.planned.trial_id),
                     o.time_s.len(),
                     o.orientation_used,
+                    o.derivatives_used,
                     td(o.calibration.plane.planarity, 4),
                     td(o.calibration.plane.tilt_deg, 2),
                     td(oop, 2),

@@ -403,6 +403,15 @@ pub fn quality_table(runs: &[TrialRun]) -> Table {
                     .unwrap_or_default()
             }),
         )
+        .push(
+            "derivatives",
+            col_s(&|r| {
+                r.result
+                    .as_ref()
+                    .map(|o| o.derivatives_used.to_string())
+                    .unwrap_or_default()
+            }),
+        )
         .push("planarity", col_f(&|o| o.calibration.plane.planarity))
         .push("plane_tilt_deg", col_f(&|o| o.calibration.plane.tilt_deg));
     for k in 0..3 {

@@ -895,3 +895,65 @@ fn shipped_sample_study_is_the_generator_output_and_the_cli_reports_it() {
     );
     assert!(out.join("report.html").is_file());
 }
+
+#[test]
+fn synchronisation_repairs_and_counts_time_stamp_defects() {
+    use biodyn::io::imu::{ImuDevice, ImuSensor, Stream3};
+    // Two sensors on one clock, linear signals (so interpolation is exact), 100 Hz.
+    let make = |start: f64, n: usize| -> (Vec<f64>, Vec<Vector3<f64>>) {
+        let t: Vec<f64> = (0..n).map(|i| start + i as f64 * 0.01).collect();
+        let v = t.iter().map(|&t| Vector3::new(t, 2.0 * t, -t)).collect();
+        (t, v)
+    };
+    let (mut t1, mut v1) = make(10.000, 500);
+    // Drop samples 100..103 (3 missing), duplicate 200, swap 300/301, a NaN row at 400.
+    t1.drain(100..103);
+    v1.drain(100..103);
+    t1.insert(200, t1[199]);
+    v1.insert(200, v1[199]);
+    t1.swap(300, 301);
+    v1.swap(300, 301);
+    v1[400] = Vector3::new(f64::NAN, 0.0, 0.0);
+    let (t2, v2) = make(10.013, 480);
+    let s = |name: &str, t: Vec<f64>, v: Vec<Vector3<f64>>| ImuSensor {
+        name: name.into(),
+        device: ImuDevice::Csv,
+        gyro: Some(Stream3 {
+            time_s: t.clone(),
+            values: v.clone(),
+            unit: "rad/s".into(),
+        }),
+        acc: Some(Stream3 {
+            time_s: t,
+            values: v,
+            unit: "m/s^2".into(),
+        }),
+        mag: None,
+        high_g: None,
+        quaternion: None,
+    };
+    let synced = synchronise(&[s("a", t1, v1), s("b", t2, v2)], 128.0, false).unwrap();
+    let r = &synced.reports[0];
+    assert_eq!(
+        (r.dropped, r.duplicates, r.out_of_order, r.non_finite),
+        (3, 1, 1, 1),
+        "{r:?}"
+    );
+    assert!((r.max_gap_s - 0.04).abs() < 1e-9);
+    let r = &synced.reports[2];
+    assert_eq!(
+        (r.dropped, r.duplicates, r.out_of_order, r.non_finite),
+        (0, 0, 0, 0)
+    );
+    // The common grid starts at the later start and ends at the earlier end.
+    assert!((synced.start_device_s - 10.013).abs() < 1e-12);
+    let end = synced.start_device_s + synced.time_s.last().unwrap();
+    assert!(end <= 10.013 + 4.79 + 1e-9 && end > 10.013 + 4.79 - 1.0 / 128.0);
+    for (k, &t) in synced.time_s.iter().enumerate() {
+        let td = synced.start_device_s + t;
+        for x in &synced.sensors {
+            let e = (x.gyro[k] - Vector3::new(td, 2.0 * td, -td)).amax();
+            assert!(e < 1e-9, "sensor {} at {td}: {e}", x.name);
+        }
+    }
+}
