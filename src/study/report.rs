@@ -298,13 +298,13 @@ pub fn render_html(inp: &ReportInput) -> String {
     let n_ok = inp.trials.iter().filter(|t| t.result.is_ok()).count();
     let _ = writeln!(
         h,
-        "<p id=\"summary\">{} of {} trials processed; {} subjects; common clock {} Hz; orientation source <code>{:?}</code>; joint rates from <code>{:?}</code>; low-pass {} Hz (zero-phase Butterworth, order {} per pass). Written by biodyn {} (<code>biodyn arm report</code>).</p>",
+        "<p id=\"summary\">{} of {} trials processed; {} subjects; common clock {} Hz; orientation source <code>{}</code>; joint rates from <code>{}</code>; low-pass {} Hz (zero-phase Butterworth, order {} per pass). Written by biodyn {} (<code>biodyn arm report</code>).</p>",
         n_ok,
         inp.trials.len(),
         study.config.subjects.len(),
         study.config.study.rate_hz,
-        study.config.study.orientation,
-        study.config.study.derivatives,
+        format!("{:?}", study.config.study.orientation).to_lowercase(),
+        format!("{:?}", study.config.study.derivatives).to_lowercase(),
         study.config.study.cutoff_hz,
         study.config.study.filter_order,
         env!("CARGO_PKG_VERSION")
