@@ -957,3 +957,49 @@ fn synchronisation_repairs_and_counts_time_stamp_defects() {
         }
     }
 }
+
+#[test]
+fn orientation_source_falls_back_to_fusion_and_device_mode_refuses_missing_quaternions() {
+    let cfg = SynthConfig {
+        subjects: vec![4],
+        trials: 1,
+        ..Default::default()
+    };
+    let mut s = generate(&cfg);
+    let tr = &mut s.trials[0];
+    tr.sensors[1].quaternion = None;
+    let mut settings = biodyn::study::process::TrialSettings {
+        rate_hz: 128.0,
+        orientation: OrientationSource::Auto,
+        fusion: Default::default(),
+        cutoff_hz: 8.0,
+        filter_order: 2,
+        reference_s: tr.reference_s,
+        reference_angles: Some(tr.plan.q_ref),
+        nominal: [UnitQuaternion::identity(); 3],
+        object: tr.object,
+        out_of_plane_warn_deg: 10.0,
+        derivatives: Default::default(),
+    };
+    let o = biodyn::study::process::process_trial(&tr.sensors, &tr.table, &settings).unwrap();
+    assert_eq!((o.orientation_used, o.derivatives_used), ("fused", "gyro"));
+    settings.orientation = OrientationSource::Device;
+    let e = biodyn::study::process::process_trial(&tr.sensors, &tr.table, &settings).unwrap_err();
+    assert!(
+        e.contains("lower_arm") && e.contains("no quaternions"),
+        "{e}"
+    );
+    // Without gyroscopes the rates come from the angles.
+    for x in tr.sensors.iter_mut() {
+        x.gyro = None;
+    }
+    // (Any quaternions will do for the lower arm here: only the modes are checked.)
+    let (t, q) = tr.sensors[0].quaternion.clone().unwrap();
+    tr.sensors[1].quaternion = Some((t, q));
+    settings.orientation = OrientationSource::Auto;
+    let o = biodyn::study::process::process_trial(&tr.sensors, &tr.table, &settings).unwrap();
+    assert_eq!(
+        (o.orientation_used, o.derivatives_used),
+        ("device", "angles")
+    );
+}
