@@ -282,6 +282,46 @@ fn pelvis_stops_rising(truth: &Path, after: f64) -> Option<f64> {
     series.get(last_moving + 1).map(|p| p.0)
 }
 
+/// Peak extensor moments (N·m) of the generating torques (`tau` of the `ry` rows:
+/// hips and knees summed over both sides, lumbar = sacrum; extension positive: hip
+/// `+`, knee `−`, sacrum `−`).
+fn truth_peaks(truth: &Path) -> Option<Vec<(&'static str, f64)>> {
+    let text = std::fs::read_to_string(truth).ok()?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next()?.split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (cf, cj, cd, ct) = (col("frame"), col("joint"), col("dof"), col("tau"));
+    let mut sums: BTreeMap<(&'static str, usize), f64> = BTreeMap::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        if f[cd] != "ry" {
+            continue;
+        }
+        let (group, sign) = match f[cj] {
+            "hip_r" | "hip_l" => ("hips", 1.0),
+            "knee_r" | "knee_l" => ("knees", -1.0),
+            "sacrum" => ("lumbar", -1.0),
+            _ => continue,
+        };
+        let k: usize = f[cf].parse().ok()?;
+        *sums.entry((group, k)).or_default() += sign * f[ct].parse::<f64>().ok()?;
+    }
+    Some(
+        ["hips", "knees", "lumbar"]
+            .into_iter()
+            .map(|g| {
+                (
+                    g,
+                    sums.iter()
+                        .filter(|((gg, _), _)| *gg == g)
+                        .map(|(_, v)| *v)
+                        .fold(f64::NEG_INFINITY, f64::max),
+                )
+            })
+            .collect(),
+    )
+}
+
 fn phase_row(t: &Table, trial: &str, phase: &str) -> usize {
     (0..t.n_rows())
         .find(|&r| strs(t, "trial")[r] == trial && strs(t, "phase")[r] == phase)
@@ -370,6 +410,38 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
         "phase boundaries: worst {worst:.2} frames\n{}",
         lines.join("\n")
     );
+    // Extensor moment signs and magnitudes vs the generating torques: the rise peaks of
+    // the hips, knees (both sides) and lumbar moments within 5 % of the truth's.
+    let peaks = Table::read_parquet(&out.join("sts_peaks.parquet")).unwrap();
+    let mass = cfg["subject"]["mass_kg"].as_float().unwrap();
+    for tr in cfg["trial"].as_array().unwrap() {
+        let file = tr["file"].as_str().unwrap();
+        let name = Path::new(file)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
+        let Some(truth) = truth_peaks(&session.join("truth").join(format!("{name}_truth.csv")))
+        else {
+            continue;
+        };
+        for (group, want) in truth {
+            let r = (0..peaks.n_rows())
+                .find(|&r| {
+                    strs(&peaks, "trial")[r] == name
+                        && strs(&peaks, "phase")[r] == "rise"
+                        && strs(&peaks, "joint")[r] == group
+                })
+                .unwrap();
+            let got = value(&peaks, "peak_nm_per_kg", r);
+            let want = want / mass;
+            eprintln!("{name} {group}: peak {got:.3} N·m/kg, truth {want:.3}");
+            assert!(
+                (got / want - 1.0).abs() < 0.05,
+                "{name} {group}: {got} vs {want}"
+            );
+        }
+    }
     // Fast needs larger hip + knee extensor peaks than slow.
     let cmp = Table::read_parquet(&out.join("sts_comparison.parquet")).unwrap();
     let r = (0..cmp.n_rows())
