@@ -310,7 +310,10 @@ pub fn com_path(c: &Context) -> Result<Figure, String> {
                 });
             }
         }
-        if let Some(&(x, y)) = pts.first() {
+        // Name the paths when colour alone cannot tell the trials apart.
+        if c.conditions.len() == 1
+            && let Some(&(x, y)) = pts.first()
+        {
             labels.push((x, y, format!(" {}", t.data.name), c.colour(t)));
         }
         lines.push(Line {
@@ -323,7 +326,7 @@ pub fn com_path(c: &Context) -> Result<Figure, String> {
     let mut legend = c.legend();
     legend.push(LegendEntry {
         text: "▲ onset  ● seat-off  ✕ standing".into(),
-        colour: RGBColor(80, 80, 80),
+        colour: RGBColor(255, 255, 255),
         line: false,
     });
     let panel = Panel {
@@ -338,7 +341,7 @@ pub fn com_path(c: &Context) -> Result<Figure, String> {
     };
     Ok(Figure {
         id: "fig-com-path".into(),
-        caption: "GCOM trajectory in the sagittal plane (equal scales) from the start of the seated phase (or the first frame) to the end of the standing phase (or the last frame); each path is labelled at its start. Markers: rise onset (triangle), seat-off (dot), standing reached (cross).".into(),
+        caption: "GCOM trajectory in the sagittal plane (equal scales) from the start of the seated phase (or the first frame) to the end of the standing phase (or the last frame); paths are named at their start when there is one condition. Markers: rise onset (triangle), seat-off (dot), standing reached (cross).".into(),
         svg: svg::panels("fig-com-path-svg", "COM path", &[panel], 1, (900, 420), &legend)?,
     })
 }
