@@ -40,4 +40,5 @@ pub mod report;
 pub mod signal;
 pub mod spatial;
 pub mod study;
+pub mod synth;
 pub mod table;

@@ -15,6 +15,7 @@ pub mod inspect;
 mod model;
 mod report;
 mod run;
+mod synth;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
 /// IMUs) into joint angles, joint forces and torques, centres of mass and pressure,
@@ -44,6 +45,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Print the resolved plan of a session (no computation).
     Plan(run::PlanArgs),
+    /// Synthetic, dynamically consistent sessions made from biodyn's own models.
+    Synth(synth::SynthArgs),
     /// Reports from a session's tables: `report sts SESSION_DIR` (sit-to-stand).
     Report(report::ReportArgs),
     /// IMU arm study (seed 002): `arm report STUDY_DIR`, `arm synth --out DIR`.
@@ -64,6 +67,7 @@ where
         Command::Id(args) => id::run(args).map(|()| ExitCode::SUCCESS),
         Command::Run(args) => run::run(&args),
         Command::Plan(args) => run::plan_cmd(&args).map(|()| ExitCode::SUCCESS),
+        Command::Synth(args) => synth::run(args).map(|()| ExitCode::SUCCESS),
         Command::Report(args) => report::run(&args),
         Command::Arm(args) => arm::run(args),
     }
