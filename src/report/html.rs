@@ -909,9 +909,20 @@ fn animation(c: &Context) -> Option<String> {
     }
     let _ = write!(
         svg,
-        "<circle id=\"anim-com\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"6\" fill=\"#dc1e1e\"/><polygon id=\"anim-cop\" points=\"\" fill=\"#149628\"/><text id=\"anim-time\" x=\"16\" y=\"24\" font-size=\"15\" font-family=\"sans-serif\">t = {:.2} s</text></svg>",
+        "<circle id=\"anim-com\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"6\" fill=\"#dc1e1e\"/><polygon id=\"anim-cop\" points=\"{}\" fill=\"#149628\"/><text id=\"anim-time\" x=\"16\" y=\"24\" font-size=\"15\" font-family=\"sans-serif\">t = {:.2} s</text></svg>",
         px(f0.com.0),
         py(f0.com.1),
+        f0.cop
+            .map(|c| {
+                super::svg::star(9.0)
+                    .iter()
+                    .map(|(dx, dy)| {
+                        format!("{:.1},{:.1}", px(c.0) + *dx as f64, py(c.1) + *dy as f64)
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .unwrap_or_default(),
         t.data.time[frames[0].0]
     );
     // Frames as JSON: [time, [x1,y1,x2,y2,…], comx, comy, copx|null, copy|null].
