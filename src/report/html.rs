@@ -353,12 +353,28 @@ impl StsPage<'_> {
                     .into_iter()
                     .find(|ph| self.row(c, "peak_extensor_moment", ph, k).is_some());
                 if let Some(ph) = phase {
+                    let edge = self
+                        .trials
+                        .iter()
+                        .filter(|t| {
+                            t.peaks
+                                .iter()
+                                .any(|r| r.joint == k && r.phase.key() == ph && r.peak_at_edge)
+                        })
+                        .count();
                     out.push(format!(
-                        "Peak {} extensor moment ({}): {} N·m/kg; impulse {} N·m·s/kg.",
+                        "Peak {} extensor moment ({}): {} N·m/kg; impulse {} N·m·s/kg{}.",
                         group_label(k),
                         ph.replace('_', " "),
                         self.mean_sd(c, "peak_extensor_moment", ph, k),
                         self.mean_sd(c, "extensor_impulse", ph, k),
+                        if edge > 0 {
+                            format!(
+                                " (in {edge} trial(s) the peak is on the recording's first or last frame: the true peak may lie outside)"
+                            )
+                        } else {
+                            String::new()
+                        }
                     ));
                 }
             }
