@@ -353,12 +353,28 @@ impl StsPage<'_> {
                     .into_iter()
                     .find(|ph| self.row(c, "peak_extensor_moment", ph, k).is_some());
                 if let Some(ph) = phase {
+                    let edge = self
+                        .trials
+                        .iter()
+                        .filter(|t| {
+                            t.peaks
+                                .iter()
+                                .any(|r| r.joint == k && r.phase.key() == ph && r.peak_at_edge)
+                        })
+                        .count();
                     out.push(format!(
-                        "Peak {} extensor moment ({}): {} N·m/kg; impulse {} N·m·s/kg.",
+                        "Peak {} extensor moment ({}): {} N·m/kg; impulse {} N·m·s/kg{}.",
                         group_label(k),
                         ph.replace('_', " "),
                         self.mean_sd(c, "peak_extensor_moment", ph, k),
                         self.mean_sd(c, "extensor_impulse", ph, k),
+                        if edge > 0 {
+                            format!(
+                                " (in {edge} trial(s) the peak is on the recording's first or last frame: the true peak may lie outside)"
+                            )
+                        } else {
+                            String::new()
+                        }
                     ));
                 }
             }
@@ -909,9 +925,20 @@ fn animation(c: &Context) -> Option<String> {
     }
     let _ = write!(
         svg,
-        "<circle id=\"anim-com\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"6\" fill=\"#dc1e1e\"/><polygon id=\"anim-cop\" points=\"\" fill=\"#149628\"/><text id=\"anim-time\" x=\"16\" y=\"24\" font-size=\"15\" font-family=\"sans-serif\">t = {:.2} s</text></svg>",
+        "<circle id=\"anim-com\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"6\" fill=\"#dc1e1e\"/><polygon id=\"anim-cop\" points=\"{}\" fill=\"#149628\"/><text id=\"anim-time\" x=\"16\" y=\"24\" font-size=\"15\" font-family=\"sans-serif\">t = {:.2} s</text></svg>",
         px(f0.com.0),
         py(f0.com.1),
+        f0.cop
+            .map(|c| {
+                super::svg::star(9.0)
+                    .iter()
+                    .map(|(dx, dy)| {
+                        format!("{:.1},{:.1}", px(c.0) + *dx as f64, py(c.1) + *dy as f64)
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .unwrap_or_default(),
         t.data.time[frames[0].0]
     );
     // Frames as JSON: [time, [x1,y1,x2,y2,…], comx, comy, copx|null, copy|null].
