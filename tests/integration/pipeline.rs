@@ -540,3 +540,30 @@ fn marker_weights_change_the_fit() {
     bad.insert("NOPE".to_string(), 1.0);
     assert!(marker_weights(&t, &bad, "test").is_err());
 }
+
+/// A plate's COP and free moment are recovered exactly from its wrench about the
+/// origin (seed 001 eq. 2 on a raised surface), and an unloaded plate has none.
+#[test]
+fn plate_cop_and_free_moment_from_a_known_point_load() {
+    use biodyn::pipeline::contacts::PlateSeries;
+    let (f, p, tau) = (
+        Vector3::new(10.0, -5.0, 700.0),
+        Vector3::new(0.1, 0.2, 0.45),
+        3.0,
+    );
+    let s = PlateSeries {
+        name: "seat".into(),
+        force: vec![f, Vector3::new(1.0, 0.0, 5.0)],
+        moment_origin: vec![p.cross(&f) + Vector3::new(0.0, 0.0, tau); 2],
+        corners: None,
+        surface_z: 0.45,
+    };
+    let (c, t) = s.cop(0, 20.0);
+    assert!((c - p).norm() < 1e-12, "{c}");
+    assert!((t - tau).abs() < 1e-12);
+    let (c, t) = s.cop(1, 20.0);
+    assert!(
+        c.x.is_nan() && t.is_nan(),
+        "below the threshold: undefined, not 0"
+    );
+}
