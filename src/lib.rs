@@ -35,4 +35,5 @@ pub mod model;
 pub mod pipeline;
 pub mod signal;
 pub mod spatial;
+pub mod synth;
 pub mod table;
