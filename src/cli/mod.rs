@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod ik;
 pub mod inspect;
 mod model;
+mod synth;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
 /// IMUs) into joint angles, joint forces and torques, centres of mass and pressure,
@@ -34,6 +35,8 @@ pub enum Command {
     Inspect(inspect::InspectArgs),
     /// Inverse kinematics: fit a model to every frame of a marker recording.
     Ik(ik::IkArgs),
+    /// Synthetic, dynamically consistent sessions made from biodyn's own models.
+    Synth(synth::SynthArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -47,5 +50,6 @@ where
         Command::Model(a) => model::run(a).map(|()| ExitCode::SUCCESS),
         Command::Inspect(args) => inspect::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Ik(args) => ik::run(args).map(|()| ExitCode::SUCCESS),
+        Command::Synth(args) => synth::run(args).map(|()| ExitCode::SUCCESS),
     }
 }
