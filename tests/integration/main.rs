@@ -13,5 +13,6 @@ mod ingest_c3dio_defects;
 mod ingest_text;
 mod models;
 mod signal;
+mod synth;
 mod tables;
 mod util;
