@@ -221,7 +221,7 @@ fn bump(
 
 impl StsDesign {
     /// Profiles and events for a rise starting at `onset_s` lasting `rise_s`;
-    /// seat-off is snapped to the frame grid `frame_dt_s`. `planar` (ankles at
+    /// seat-off is snapped to the frame grid of `frame_rate_hz`. `planar` (ankles at
     /// `ankle_x`) gives the seated and standing centre-of-mass positions.
     pub fn profiles(
         &self,
@@ -230,11 +230,12 @@ impl StsDesign {
         ankle_x: f64,
         onset_s: f64,
         rise_s: f64,
-        frame_dt_s: f64,
+        frame_rate_hz: f64,
     ) -> Result<(SagittalProfiles, StsEvents), SynthError> {
         let at = |u: f64| onset_s + u * rise_s;
         let end = at(1.0);
-        let t_so = (at(self.seat_off_u) / frame_dt_s).round() * frame_dt_s;
+        // Frame k is at k / rate (s), exactly as the recorder computes it.
+        let t_so = (at(self.seat_off_u) * frame_rate_hz).round() / frame_rate_hz;
         let (hx_end, hz_end) = (at(self.hip_x_end_u), at(self.hip_z_end_u));
         let (s, e) = (&self.seated, &self.standing);
         if !(t_so > onset_s && t_so < hx_end.min(hz_end) && hx_end.max(hz_end) <= end) {

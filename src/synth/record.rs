@@ -134,7 +134,7 @@ pub(crate) fn build_trial(
         (0..3).map(|_| Vec::with_capacity(n_frames * spf)).collect();
     let weight = model.total_mass() * model.gravity().norm();
     for k in 0..n_frames {
-        let t = k as f64 * dt;
+        let t = k as f64 / spec.marker_rate_hz;
         let inst = scene.eval(&mut data, t, &mut q, &mut v, &mut a)?;
         let ext: Vec<ExternalWrench> = (0..3)
             .map(|i| ExternalWrench {

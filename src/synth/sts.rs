@@ -273,11 +273,11 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
     let spf = spec.check()?;
     let model = build_model(&spec.subject)?;
     let design = design.clone();
-    let dt = 1.0 / spec.marker_rate_hz;
-    let onset = (spec.seated_hold_s / dt).round() * dt;
+    let rate = spec.marker_rate_hz;
+    let onset = (spec.seated_hold_s * rate).round() / rate;
     let (legs, planar) = planar_for(&model)?;
     let (profiles, events) =
-        design.profiles(&legs, &planar, 0.0, onset, spec.rise_duration_s, dt)?;
+        design.profiles(&legs, &planar, 0.0, onset, spec.rise_duration_s, rate)?;
     let motion = StsMotion::new(&model, profiles, 0.0)?;
     let mut data = Data::new(&model);
     let layout = geometry::Layout::new(&model, &mut data, &motion, design.foot_cop_x)?;
@@ -298,7 +298,7 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
         design,
     };
     let total = events.standing_s + spec.standing_hold_s;
-    let n_frames = (total / dt).round() as usize + 1;
+    let n_frames = (total * rate).round() as usize + 1;
     build_trial(
         spec,
         scene,
@@ -321,9 +321,9 @@ pub fn generate_static(spec: &StsSpec, duration_s: f64) -> Result<SynthTrial, Sy
     let model = build_model(&spec.subject)?;
     let design = StsDesign::varied(spec.condition, spec.variation, &mut Rng::new(spec.seed));
     // The seat geometry comes from the seated posture of the same design.
-    let dt = 1.0 / spec.marker_rate_hz;
+    let rate = spec.marker_rate_hz;
     let (legs, planar) = planar_for(&model)?;
-    let (sit, _) = design.profiles(&legs, &planar, 0.0, 1.0, spec.rise_duration_s, dt)?;
+    let (sit, _) = design.profiles(&legs, &planar, 0.0, 1.0, spec.rise_duration_s, rate)?;
     let seated = StsMotion::new(&model, sit, 0.0)?;
     let mut data = Data::new(&model);
     let layout = geometry::Layout::new(&model, &mut data, &seated, design.foot_cop_x)?;
@@ -335,6 +335,6 @@ pub fn generate_static(spec: &StsSpec, duration_s: f64) -> Result<SynthTrial, Sy
         seat: None,
         design,
     };
-    let n_frames = (duration_s / dt).round() as usize + 1;
+    let n_frames = (duration_s * rate).round() as usize + 1;
     build_trial(spec, scene, None, n_frames, spf, noise_rng(spec.seed))
 }
