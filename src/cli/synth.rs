@@ -362,7 +362,8 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
           `qd`, `qdd` the tangent-space velocity and acceleration (child-frame angular velocity, rad/s, \
           rad/s²; root linear velocity in the pelvis frame, m/s, m/s²), `tau` the generating generalised \
           force: inverse dynamics with the three plate wrenches applied to `foot_l`, `foot_r` and `pelvis` \
-          (N·m; the six root rows are the root residual, zero to 1e-9).\n\n\
+          (N·m; the six root rows are the root residual, zero to 1e-9). Values are rounded to 9 \
+          significant digits; magnitudes below 1e-9 are written as 0.\n\n\
           `session.toml` lists the trials, the subject and which body each plate loads, for `biodyn run`.\n";
     r
 }
