@@ -234,10 +234,11 @@ fn build_model(subject: &Subject) -> Result<Model, SynthError> {
 /// Generate one sit-to-stand trial (design: the nominal design of the spec's
 /// condition with the spec's variation, drawn from its seed).
 ///
-/// A varied design can, rarely, move a centre of pressure off its contact polygon
-/// (about 4 % of seeds at variation 1 for the fast rise, all by less than 1 mm). The
-/// same random draws are then applied at half, a quarter and zero of the variation
-/// until the trial is feasible; [`SynthTrial::variation_used`] says which was used.
+/// Should a varied design need a centre of pressure off its contact polygon (it did
+/// not happen in 600 trials: male 1.75 m and 1.95 m, female 1.65 m, slow and fast,
+/// seeds 1–100), the same random draws are applied at half, a quarter and zero of the
+/// variation until the trial is feasible; [`SynthTrial::variation_used`] says which
+/// was used.
 pub fn generate(spec: &StsSpec) -> Result<SynthTrial, SynthError> {
     let mut last = None;
     for k in 0..4 {
