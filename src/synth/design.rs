@@ -16,7 +16,7 @@
 
 use std::f64::consts::PI;
 
-use super::motion::LegGeometry;
+use super::motion::{LegGeometry, two_link};
 use super::planar::{Angle, AngleStates, PlanarCom};
 use super::profile::{Knot, Profile};
 use super::rng::Rng;
@@ -57,9 +57,6 @@ pub struct StsDesign {
     pub com_seat_off: (f64, f64, f64),
     /// Hip centres at seat-off: forward drift since onset (m) and velocity (m/s).
     pub hip_seat_off: (f64, f64),
-    /// A late knot of the centre-of-mass path: time (fraction of the rise), distance
-    /// still to go to the standing position (m) and velocity (m/s).
-    pub com_late: Option<(f64, f64, f64)>,
     /// Peak pelvis angle (rad) and its time (fraction of the rise).
     pub pelvis_peak: (f64, f64),
     /// Head angle relative to the trunk (rad) at the pelvis peak.
@@ -114,17 +111,9 @@ impl StsDesign {
         };
         // Timing and the seat-off state, found by a search that maximises the COP
         // margins inside the feet and under the seat (docs/methods/synth.md).
-        let (u_peak, u_so, com, hip, hx, hz, late) = match condition {
+        let (u_peak, u_so, com, hip, hx, hz) = match condition {
             // Nearly quasi-static: the COM is 5 cm ahead of the heels at seat-off.
-            Condition::Slow => (
-                0.40,
-                0.30,
-                (0.209, 1.13, -0.93),
-                (0.019, 0.15),
-                0.96,
-                0.915,
-                None,
-            ),
+            Condition::Slow => (0.40, 0.30, (0.209, 1.13, -0.93), (0.019, 0.15), 0.96, 0.915),
             // Momentum transfer: the COM reaches seat-off over the heels moving forward
             // at 1.6 times its mean flexion-phase speed, braking.
             Condition::Fast => (
@@ -134,7 +123,6 @@ impl StsDesign {
                 (0.012, 0.22),
                 1.0,
                 0.947,
-                Some((0.806, 0.006, 0.078)),
             ),
         };
         StsDesign {
@@ -142,7 +130,6 @@ impl StsDesign {
             standing,
             com_seat_off: com,
             hip_seat_off: hip,
-            com_late: late,
             pelvis_peak: (deg(10.6), u_peak),
             head_peak: deg(-16.0),
             arm_peak: (deg(-28.0), deg(-30.0)),
@@ -234,7 +221,7 @@ fn bump(
 
 impl StsDesign {
     /// Profiles and events for a rise starting at `onset_s` lasting `rise_s`;
-    /// seat-off is snapped to the frame grid `frame_dt_s`. `planar` (ankles at
+    /// seat-off is snapped to the frame grid of `frame_rate_hz`. `planar` (ankles at
     /// `ankle_x`) gives the seated and standing centre-of-mass positions.
     pub fn profiles(
         &self,
@@ -243,11 +230,12 @@ impl StsDesign {
         ankle_x: f64,
         onset_s: f64,
         rise_s: f64,
-        frame_dt_s: f64,
+        frame_rate_hz: f64,
     ) -> Result<(SagittalProfiles, StsEvents), SynthError> {
         let at = |u: f64| onset_s + u * rise_s;
         let end = at(1.0);
-        let t_so = (at(self.seat_off_u) / frame_dt_s).round() * frame_dt_s;
+        // Frame k is at k / rate (s), exactly as the recorder computes it.
+        let t_so = (at(self.seat_off_u) * frame_rate_hz).round() / frame_rate_hz;
         let (hx_end, hz_end) = (at(self.hip_x_end_u), at(self.hip_z_end_u));
         let (s, e) = (&self.seated, &self.standing);
         if !(t_so > onset_s && t_so < hx_end.min(hz_end) && hx_end.max(hz_end) <= end) {
@@ -279,6 +267,20 @@ impl StsDesign {
                 ),
             });
         }
+        let hip_x = Profile::new(
+            "hip_x",
+            vec![
+                Knot::rest(onset_s, h0.0),
+                Knot {
+                    t: t_so,
+                    p: h0.0 + dh,
+                    v: vh,
+                    a: 0.0,
+                },
+                Knot::rest(hx_end, h1.0),
+            ],
+        )?;
+        let knee = Self::knee_profile(legs, &hip_x, h0.1, t_so, hz_end, e.shank - e.thigh)?;
         let p = SagittalProfiles {
             pelvis: bump("pelvis", onset_s, s.pelvis, at(upk), ppk, end, e.pelvis)?,
             head: bump(
@@ -308,23 +310,10 @@ impl StsDesign {
                 end,
                 e.elbow,
             )?,
-            hip_x: Profile::new(
-                "hip_x",
-                vec![
-                    Knot::rest(onset_s, h0.0),
-                    Knot {
-                        t: t_so,
-                        p: h0.0 + dh,
-                        v: vh,
-                        a: 0.0,
-                    },
-                    Knot::rest(hx_end, h1.0),
-                ],
-            )?,
-            hip_z: Profile::new(
-                "hip_z",
-                vec![Knot::rest(t_so, h0.1), Knot::rest(hz_end, h1.1)],
-            )?,
+            hip_x,
+            knee,
+            knee_from_s: t_so,
+            seated_hip_z: h0.1,
             com_x: Profile::new(
                 "com_x",
                 vec![
@@ -347,6 +336,38 @@ impl StsDesign {
         Ok((p, events))
     }
 
+    /// The knee-angle profile after seat-off: from the exact state of the two-link
+    /// legs at seat-off (hip at seat height `z0` on its forward path) to rest at the
+    /// standing angle `k1` at `hz_end` — a quintic in knee angle, which stays well
+    /// conditioned near full extension where the hip height no longer is.
+    fn knee_profile(
+        legs: &LegGeometry,
+        hip_x: &Profile,
+        z0: f64,
+        t_so: f64,
+        hz_end: f64,
+        k1: f64,
+    ) -> Result<Profile, SynthError> {
+        let x = hip_x.eval(t_so);
+        let (sk, th) = two_link(legs, [x[0], z0], [x[1], 0.0], [x[2], 0.0]).ok_or_else(|| {
+            SynthError::Design {
+                what: format!("the legs cannot reach the seated hip position at {t_so:.3} s"),
+            }
+        })?;
+        let knots = vec![
+            Knot {
+                t: t_so,
+                p: sk[0] - th[0],
+                v: sk[1] - th[1],
+                a: sk[2] - th[2],
+            },
+            Knot::rest(hz_end, k1),
+        ];
+        // The seat-off knot carries the hips' forward drift (it need not be at rest);
+        // the profile is used from seat-off on.
+        Profile::from_moving_start("knee", knots)
+    }
+
     /// Constant profiles holding the standing posture (static trial).
     pub fn standing_profiles(&self, legs: &LegGeometry, planar: &PlanarCom) -> SagittalProfiles {
         let e = &self.standing;
@@ -354,7 +375,9 @@ impl StsDesign {
             pelvis: Profile::constant(e.pelvis),
             head: Profile::constant(e.head),
             hip_x: Profile::constant(legs.shank * e.shank.sin() + legs.thigh * e.thigh.sin()),
-            hip_z: Profile::constant(legs.shank * e.shank.cos() + legs.thigh * e.thigh.cos()),
+            knee: Profile::constant(e.shank - e.thigh),
+            knee_from_s: f64::NEG_INFINITY,
+            seated_hip_z: legs.shank * e.shank.cos() + legs.thigh * e.thigh.cos(),
             shoulder: Profile::constant(e.shoulder),
             elbow: Profile::constant(e.elbow),
             com_x: Profile::constant(planar.partials(e.trunk, &e.states()).g),

@@ -266,8 +266,7 @@ impl Layout {
         for i in 0..3 {
             if loads[i].force.z > 0.0 {
                 let d = inside_distance(polys[i], &loads[i].cop.xy());
-                if !(d >= -1e-9) && std::env::var("SYNTH_CLAMP").is_err() {
-                    // TMPDIAG
+                if !(d >= -1e-12) {
                     return Err(SynthError::Infeasible {
                         time_s: t,
                         what: format!(

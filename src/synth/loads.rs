@@ -124,14 +124,7 @@ pub fn split(
         };
         cap += vert[i] * room[i];
     }
-    let mut s = if need == 0.0 { 0.0 } else { need / cap };
-    if std::env::var("SYNTH_CLAMP").is_ok() && s > 1.0 {
-        eprintln!(
-            "CLAMP t {time_s:.3} s {s:.3} dir {}",
-            if need > 0.0 { "fwd" } else { "back" }
-        );
-        s = 1.0;
-    } // TMPDIAG
+    let s = if need == 0.0 { 0.0 } else { need / cap };
     if !(s.is_finite() && s <= 1.0) {
         return Err(infeasible(format!(
             "the sagittal moment needs the COPs {:.1} % of the way to the edges of their contact polygons",

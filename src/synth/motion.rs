@@ -17,10 +17,10 @@
 //! rather than prescribed, from identities differentiated twice for exact rates and
 //! accelerations:
 //!
-//! * the shank and thigh angles, so that the hip centre follows a prescribed path
-//!   `h(t) = H − A` (forward and up from the ankle) with the knee flexed forward:
-//!   `F(φ_s, φ_t) = l_s (sin φ_s, cos φ_s) + l_t (sin φ_t, cos φ_t) = h`, so
-//!   `φ̇ = J⁻¹ ḣ`, `φ̈ = J⁻¹ (ḧ − J̇ φ̇)` with `J = ∂F/∂φ`;
+//! * the shank angle, so that the hip centre moves forward along a prescribed path
+//!   `h(t) = H_x − x_a` while the knee follows its prescribed angle `κ(t)`:
+//!   `F(φ_s, κ) = l_s sin φ_s + l_t sin(φ_s − κ) = h` (well conditioned in every
+//!   posture, `∂F/∂φ_s = l_s cos φ_s + l_t cos φ_t > 0`); the thigh is `φ_s − κ`;
 //! * the trunk angle, so that the whole-body centre of mass follows a prescribed
 //!   horizontal path (see [`crate::synth::planar`]) — this is what keeps the centre of
 //!   pressure inside the feet.
@@ -30,6 +30,8 @@
 //! `(0, Δφ̈, 0)` exactly. The free root gets the body-frame velocity `[Rᵀ Ṗ; ω]` and
 //! acceleration `[Rᵀ P̈ − ω × Rᵀ Ṗ; ω̇]` (the time derivative of the body-frame
 //! velocity components, the convention of `Model::integrate`).
+
+use std::f64::consts::{FRAC_PI_3, FRAC_PI_6, PI};
 
 use nalgebra::{DVector, Vector3};
 
@@ -48,8 +50,14 @@ pub struct SagittalProfiles {
     pub head: Profile,
     /// Hip centre x ahead of the ankle centre (m), both sides.
     pub hip_x: Profile,
-    /// Hip centre height above the ankle centre (m), both sides.
-    pub hip_z: Profile,
+    /// Knee angle `κ = φ_shank − φ_thigh` (rad, > 0 flexed), both sides, from
+    /// `knee_from_s` on.
+    pub knee: Profile,
+    /// Until this time (s) the hips stay at `seated_hip_z` and the knee angle follows
+    /// from the hip's forward path (the thighs rest on the seat).
+    pub knee_from_s: f64,
+    /// Hip centre height above the ankle centre while seated (m).
+    pub seated_hip_z: f64,
     /// Shoulder joint angle relative to the trunk (both sides; negative = arm forward).
     pub shoulder: Profile,
     /// Elbow joint angle relative to the upper arm (negative = forearm forward).
@@ -59,9 +67,50 @@ pub struct SagittalProfiles {
 }
 
 /// Trunk angles the solver searches (rad): −30° to 85°.
-pub const TRUNK_RANGE: (f64, f64) = (-std::f64::consts::FRAC_PI_6, 1.4835);
-/// Smallest knee flexion the leg solver accepts (rad): 2°.
-pub const MIN_KNEE: f64 = 0.0349;
+pub const TRUNK_RANGE: (f64, f64) = (-FRAC_PI_6, 85.0 * PI / 180.0);
+/// Shank angles the leg solver searches (rad): −30° to 60°.
+pub const SHANK_RANGE: (f64, f64) = (-FRAC_PI_6, FRAC_PI_3);
+
+/// Shank and thigh angle states (rad, rad/s, rad/s²) that put the hip centre at `h`
+/// (forward, up from the ankle; with rates `hd` and accelerations `hdd`) with the knee
+/// flexed forward — the closed-form two-link inverse kinematics with
+/// `φ̇ = J⁻¹ ḣ`, `φ̈ = J⁻¹ (ḧ − J̇ φ̇)`. `None` when the hip is out of reach.
+pub fn two_link(
+    legs: &LegGeometry,
+    h: [f64; 2],
+    hd: [f64; 2],
+    hdd: [f64; 2],
+) -> Option<([f64; 3], [f64; 3])> {
+    let (ls, lt) = (legs.shank, legs.thigh);
+    let [hx, hz] = h;
+    let d2 = hx * hx + hz * hz;
+    let d = d2.sqrt();
+    let cos_knee = (d2 - ls * ls - lt * lt) / (2.0 * ls * lt);
+    if !(cos_knee < 1.0 && cos_knee > -1.0) {
+        return None;
+    }
+    // Shank ahead of the ankle-to-hip line by the triangle's angle at the ankle.
+    let beta = ((ls * ls + d2 - lt * lt) / (2.0 * ls * d))
+        .clamp(-1.0, 1.0)
+        .acos();
+    let ps = hx.atan2(hz) + beta;
+    let pt = (hx - ls * ps.sin()).atan2(hz - ls * ps.cos());
+    let (ss, cs) = ps.sin_cos();
+    let (st, ct) = pt.sin_cos();
+    // J = [[ls cs, lt ct], [−ls ss, −lt st]], det = ls lt sin(φ_s − φ_t).
+    let det = ls * lt * (ps - pt).sin();
+    let solve = |bx: f64, bz: f64| {
+        (
+            (-lt * st * bx - lt * ct * bz) / det,
+            (ls * ss * bx + ls * cs * bz) / det,
+        )
+    };
+    let (psd, ptd) = solve(hd[0], hd[1]);
+    let rx = hdd[0] + ls * ss * psd * psd + lt * st * ptd * ptd;
+    let rz = hdd[1] + ls * cs * psd * psd + lt * ct * ptd * ptd;
+    let (psdd, ptdd) = solve(rx, rz);
+    Some(([ps, psd, psdd], [pt, ptd, ptdd]))
+}
 
 /// Leg geometry read from the model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -241,41 +290,34 @@ impl StsMotion {
         })
     }
 
-    /// Shank and thigh angle states `[φ, φ̇, φ̈]` at `t` that put the hip on its
-    /// path with the knee flexed forward, or `None` when the hip is out of reach
-    /// (knee flexion below [`MIN_KNEE`]).
+    /// Shank and thigh angle states `[φ, φ̇, φ̈]` at `t`: the hip on its forward path
+    /// at seat height (before `knee_from_s`) or with the knee at its prescribed angle
+    /// (after), or `None` when the legs cannot reach.
     pub fn legs(&self, t: f64) -> Option<([f64; 3], [f64; 3])> {
         let (ls, lt) = (self.legs.shank, self.legs.thigh);
-        let [hx, hxd, hxdd] = self.profiles.hip_x.eval(t);
-        let [hz, hzd, hzdd] = self.profiles.hip_z.eval(t);
-        let d2 = hx * hx + hz * hz;
-        let d = d2.sqrt();
-        let cos_knee = (d2 - ls * ls - lt * lt) / (2.0 * ls * lt);
-        if !(cos_knee <= MIN_KNEE.cos() && cos_knee > -1.0) {
-            return None;
+        let [h, hd, hdd] = self.profiles.hip_x.eval(t);
+        if t < self.profiles.knee_from_s {
+            let z = self.profiles.seated_hip_z;
+            return two_link(&self.legs, [h, z], [hd, 0.0], [hdd, 0.0]);
         }
-        // Shank ahead of the ankle-to-hip line by the triangle's angle at the ankle.
-        let beta = ((ls * ls + d2 - lt * lt) / (2.0 * ls * d))
-            .clamp(-1.0, 1.0)
-            .acos();
-        let ps = hx.atan2(hz) + beta;
-        let pt = (hx - ls * ps.sin()).atan2(hz - ls * ps.cos());
-        let (ss, cs) = ps.sin_cos();
-        let (st, ct) = pt.sin_cos();
-        // J = [[ls cs, lt ct], [−ls ss, −lt st]], det = ls lt sin(φ_s − φ_t).
-        let det = ls * lt * (ps - pt).sin();
-        let solve = |bx: f64, bz: f64| {
-            (
-                (-lt * st * bx - lt * ct * bz) / det,
-                (ls * ss * bx + ls * cs * bz) / det,
-            )
-        };
-        let (psd, ptd) = solve(hxd, hzd);
-        // ḧ − J̇ φ̇.
-        let rx = hxdd + ls * ss * psd * psd + lt * st * ptd * ptd;
-        let rz = hzdd + ls * cs * psd * psd + lt * ct * ptd * ptd;
-        let (psdd, ptdd) = solve(rx, rz);
-        Some(([ps, psd, psdd], [pt, ptd, ptdd]))
+        let [k, kd, kdd] = self.profiles.knee.eval(t);
+        let phi = solve_increasing(
+            |p| ls * p.sin() + lt * (p - k).sin() - h,
+            |p| ls * p.cos() + lt * (p - k).cos(),
+            SHANK_RANGE.0,
+            SHANK_RANGE.1,
+        )?;
+        // F(φ, κ) = l_s sin φ + l_t sin(φ − κ) = h, differentiated twice.
+        let (st, ct) = (phi - k).sin_cos();
+        let (ss, cs) = phi.sin_cos();
+        let f_p = ls * cs + lt * ct;
+        let f_k = -lt * ct;
+        let f_pp = -ls * ss - lt * st;
+        let f_pk = lt * st;
+        let f_kk = -lt * st;
+        let pd = (hd - f_k * kd) / f_p;
+        let pdd = (hdd - f_pp * pd * pd - 2.0 * f_pk * pd * kd - f_kk * kd * kd - f_k * kdd) / f_p;
+        Some(([phi, pd, pdd], [phi - k, pd - kd, pdd - kdd]))
     }
 
     /// States of the angles the centre of mass depends on (legs solved), in
@@ -329,10 +371,11 @@ impl StsMotion {
         let s = self.angle_states(t).ok_or_else(|| SynthError::Infeasible {
             time_s: t,
             what: format!(
-                "the legs cannot put the hip at ({:.3}, {:.3}) m from the ankle with the knee flexed by at least {:.0}°",
+                "no shank angle between {:.0}° and {:.0}° puts the hip {:.3} m ahead of the ankle with the knee at {:.1}°",
+                SHANK_RANGE.0.to_degrees(),
+                SHANK_RANGE.1.to_degrees(),
                 p.hip_x.eval(t)[0],
-                p.hip_z.eval(t)[0],
-                MIN_KNEE.to_degrees()
+                p.knee.eval(t)[0].to_degrees()
             ),
         })?;
         let tr = self.trunk_for(t, &s).ok_or_else(|| SynthError::Infeasible {

@@ -47,6 +47,17 @@ pub struct Profile {
 impl Profile {
     /// Build a profile through `knots` (strictly increasing times, at rest at both ends).
     pub fn new(what: &str, knots: Vec<Knot>) -> Result<Self, SynthError> {
+        Self::build(what, knots, true)
+    }
+
+    /// Like [`Profile::new`] but the first knot may be moving: the profile is then
+    /// meant to be used from the first knot's time on (before it, it holds the first
+    /// knot's value, rate and acceleration, continuing nothing).
+    pub fn from_moving_start(what: &str, knots: Vec<Knot>) -> Result<Self, SynthError> {
+        Self::build(what, knots, false)
+    }
+
+    fn build(what: &str, knots: Vec<Knot>, rest_start: bool) -> Result<Self, SynthError> {
         let bad = |why: String| SynthError::Design {
             what: format!("profile '{what}': {why}"),
         };
@@ -68,7 +79,7 @@ impl Profile {
             }
         }
         let (first, last) = (knots[0], knots[knots.len() - 1]);
-        if first.v != 0.0 || first.a != 0.0 || last.v != 0.0 || last.a != 0.0 {
+        if (rest_start && (first.v != 0.0 || first.a != 0.0)) || last.v != 0.0 || last.a != 0.0 {
             return Err(bad("the first and last knots must be at rest".into()));
         }
         let coef = knots.windows(2).map(|w| quintic(&w[0], &w[1])).collect();
@@ -92,7 +103,7 @@ impl Profile {
     pub fn eval(&self, t: f64) -> [f64; 3] {
         let k = &self.knots;
         if t <= k[0].t {
-            return [k[0].p, 0.0, 0.0];
+            return [k[0].p, k[0].v, k[0].a];
         }
         let last = k[k.len() - 1];
         if t >= last.t {

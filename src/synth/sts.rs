@@ -234,10 +234,11 @@ fn build_model(subject: &Subject) -> Result<Model, SynthError> {
 /// Generate one sit-to-stand trial (design: the nominal design of the spec's
 /// condition with the spec's variation, drawn from its seed).
 ///
-/// A varied design can, rarely, move a centre of pressure off its contact polygon
-/// (about 4 % of seeds at variation 1 for the fast rise, all by less than 1 mm). The
-/// same random draws are then applied at half, a quarter and zero of the variation
-/// until the trial is feasible; [`SynthTrial::variation_used`] says which was used.
+/// Should a varied design need a centre of pressure off its contact polygon (it did
+/// not happen in 600 trials: male 1.75 m and 1.95 m, female 1.65 m, slow and fast,
+/// seeds 1–100), the same random draws are applied at half, a quarter and zero of the
+/// variation until the trial is feasible; [`SynthTrial::variation_used`] says which
+/// was used.
 pub fn generate(spec: &StsSpec) -> Result<SynthTrial, SynthError> {
     let mut last = None;
     for k in 0..4 {
@@ -273,11 +274,11 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
     let spf = spec.check()?;
     let model = build_model(&spec.subject)?;
     let design = design.clone();
-    let dt = 1.0 / spec.marker_rate_hz;
-    let onset = (spec.seated_hold_s / dt).round() * dt;
+    let rate = spec.marker_rate_hz;
+    let onset = (spec.seated_hold_s * rate).round() / rate;
     let (legs, planar) = planar_for(&model)?;
     let (profiles, events) =
-        design.profiles(&legs, &planar, 0.0, onset, spec.rise_duration_s, dt)?;
+        design.profiles(&legs, &planar, 0.0, onset, spec.rise_duration_s, rate)?;
     let motion = StsMotion::new(&model, profiles, 0.0)?;
     let mut data = Data::new(&model);
     let layout = geometry::Layout::new(&model, &mut data, &motion, design.foot_cop_x)?;
@@ -298,7 +299,7 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
         design,
     };
     let total = events.standing_s + spec.standing_hold_s;
-    let n_frames = (total / dt).round() as usize + 1;
+    let n_frames = (total * rate).round() as usize + 1;
     build_trial(
         spec,
         scene,
@@ -321,9 +322,9 @@ pub fn generate_static(spec: &StsSpec, duration_s: f64) -> Result<SynthTrial, Sy
     let model = build_model(&spec.subject)?;
     let design = StsDesign::varied(spec.condition, spec.variation, &mut Rng::new(spec.seed));
     // The seat geometry comes from the seated posture of the same design.
-    let dt = 1.0 / spec.marker_rate_hz;
+    let rate = spec.marker_rate_hz;
     let (legs, planar) = planar_for(&model)?;
-    let (sit, _) = design.profiles(&legs, &planar, 0.0, 1.0, spec.rise_duration_s, dt)?;
+    let (sit, _) = design.profiles(&legs, &planar, 0.0, 1.0, spec.rise_duration_s, rate)?;
     let seated = StsMotion::new(&model, sit, 0.0)?;
     let mut data = Data::new(&model);
     let layout = geometry::Layout::new(&model, &mut data, &seated, design.foot_cop_x)?;
@@ -335,6 +336,6 @@ pub fn generate_static(spec: &StsSpec, duration_s: f64) -> Result<SynthTrial, Sy
         seat: None,
         design,
     };
-    let n_frames = (duration_s / dt).round() as usize + 1;
+    let n_frames = (duration_s * rate).round() as usize + 1;
     build_trial(spec, scene, None, n_frames, spf, noise_rng(spec.seed))
 }

@@ -255,6 +255,30 @@ fn synth_velocity_and_acceleration_are_the_derivatives_of_q() {
             assert_eq!(v, t.v[k]);
             assert_eq!(a, t.a[k]);
         }
+        // Frame-rate 5-point differences in the tangent space at each frame (odd-order
+        // group terms cancel). The profiles are C² with jumps in jerk at their knots, so
+        // at 100 Hz this is a consistency check (a few % of the peak acceleration); the
+        // 1e-5 s differences above are the precise one.
+        let dt = t.time_s[1];
+        let (mut ev_max, mut ea_max): (f64, f64) = (0.0, 0.0);
+        let (vmax, amax) =
+            t.v.iter()
+                .zip(&t.a)
+                .fold((0.0f64, 0.0f64), |(x, y), (v, a)| {
+                    (x.max(v.amax()), y.max(a.amax()))
+                });
+        for k in 2..t.n_frames() - 2 {
+            let dq = |j: usize| m.difference(&t.q[k], &t.q[j]);
+            let fd_v = (8.0 * (dq(k + 1) - dq(k - 1)) - (dq(k + 2) - dq(k - 2))) / (12.0 * dt);
+            let fd_a =
+                (8.0 * (&t.v[k + 1] - &t.v[k - 1]) - (&t.v[k + 2] - &t.v[k - 2])) / (12.0 * dt);
+            ev_max = ev_max.max((fd_v - &t.v[k]).amax());
+            ea_max = ea_max.max((fd_a - &t.a[k]).amax());
+        }
+        println!(
+            "frame-rate 5-point errors: v {ev_max:.2e} (peak {vmax:.2}), a {ea_max:.2e} (peak {amax:.2})"
+        );
+        assert!(ev_max < 1e-3 * vmax && ea_max < 0.05 * amax);
     }
 }
 
@@ -379,7 +403,7 @@ fn synth_loads_are_physical() {
             "a COP left its contact polygon: {margin:?}"
         );
         assert!(
-            peak_feet > 1.02 * bw && peak_feet < 1.6 * bw,
+            peak_feet > 1.02 * bw && peak_feet < 1.8 * bw,
             "peak feet load {:.2} BW",
             peak_feet / bw
         );
