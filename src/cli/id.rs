@@ -9,7 +9,9 @@ use super::model::SubjectArgs;
 use crate::io::mot::read_mot;
 use crate::model::file::load_model;
 use crate::pipeline::TrialId;
-use crate::pipeline::contacts::{Assignment, filter_plates, plates_from_grf, plates_from_trial};
+use crate::pipeline::contacts::{
+    Assignment, filter_plates, plates_from_grf, plates_from_trial, zero_unloaded,
+};
 use crate::pipeline::dynamics::{DynamicsOptions, inverse_dynamics};
 use crate::pipeline::id::coordinates_from_mot;
 use crate::pipeline::kinematics::{derivatives, filter_coordinates};
@@ -45,6 +47,9 @@ pub struct IdArgs {
     /// tool uses 6 Hz on the coordinates.
     #[arg(long, default_value_t = 6.0)]
     pub cutoff: f64,
+    /// End extension of the low-pass (`trend` or `odd`, as in `biodyn ik`).
+    #[arg(long, value_enum, default_value = "trend")]
+    pub end_padding: super::ik::PaddingArg,
     /// Vertical force below which a load set is ignored (N).
     #[arg(long, default_value_t = 20.0)]
     pub cop_threshold: f64,
@@ -70,10 +75,19 @@ pub fn run(args: IdArgs) -> Result<()> {
         bail!("{file}: needs ≥ 3 rows with increasing time (rate {fs} Hz, {n} rows)");
     }
     let valid = vec![true; n];
-    filter_coordinates(&model, &mut q, &valid, args.cutoff, fs, &file)?;
+    filter_coordinates(
+        &model,
+        &mut q,
+        &valid,
+        args.cutoff,
+        fs,
+        args.end_padding.into(),
+        &file,
+    )?;
     let (v, a) = derivatives(&model, &q, &valid, fs);
     let t0 = mot.time[0];
     let mut plates = Vec::new();
+    let mut raw_fz: Vec<Vec<f64>> = Vec::new();
     let mut assignments = Vec::new();
     if let Some(lf) = &args.loads {
         let rot = up_axis_rotation(&args.loads_up_axis).with_context(|| {
@@ -111,7 +125,18 @@ pub fn run(args: IdArgs) -> Result<()> {
             }
             plates_from_grf(&sets, &grf.time, n, t0, fs, &rot)
         };
-        filter_plates(&mut plates, args.cutoff, fs, &lf.display().to_string())?;
+        raw_fz = plates
+            .iter()
+            .map(|p| p.force.iter().map(|f| f.z).collect())
+            .collect();
+        zero_unloaded(&mut plates, args.cop_threshold);
+        filter_plates(
+            &mut plates,
+            args.cutoff,
+            fs,
+            args.end_padding.into(),
+            &lf.display().to_string(),
+        )?;
         for spec in &args.apply {
             let Some((set, body)) = spec.split_once('=') else {
                 bail!("--apply {spec}: write SET=BODY");
@@ -195,7 +220,7 @@ pub fn run(args: IdArgs) -> Result<()> {
         joint_loads_table(&model, &id, &d, &time),
         residuals_table(&id, &d, &time),
         com_table(&model, &id, &d, &time),
-        cop_table(&id, &names, &d, &time),
+        cop_table(&id, &names, &raw_fz, &d, &time),
     ];
     let sto = out.join(format!("{stem}_loads.sto"));
     let mut paths = vec![sto.clone()];

@@ -13,6 +13,7 @@ use crate::io::read_trial;
 use crate::kinematics::IkSettings;
 use crate::model::file::load_model;
 use crate::pipeline::TrialId;
+use crate::pipeline::config::EndPaddingSetting;
 use crate::pipeline::ik::{kinematics_table, marker_fit_table, mot_columns};
 use crate::pipeline::kinematics::{
     CalibrationOptions, MarkerCalibrationSource, align_static, calibrate, derivatives,
@@ -41,6 +42,11 @@ pub struct IkArgs {
     /// residual analysis (median over the marker coordinates).
     #[arg(long, default_value = "6")]
     pub cutoff: Cutoff,
+    /// End extension of the low-pass: `trend` (reflection about a local parabola
+    /// fitted to one cut-off period; end frames are not pulled by their own noise) or
+    /// `odd` (SciPy's `sosfiltfilt` default).
+    #[arg(long, value_enum, default_value = "trend")]
+    pub end_padding: PaddingArg,
     /// Static trial: calibrate the marker positions on their segments from it (mean
     /// pose) before solving the motion.
     #[arg(long = "static")]
@@ -112,7 +118,7 @@ pub fn run(args: IkArgs) -> Result<()> {
     };
     let on_markers = args.filter == FilterArg::Markers;
     let filtered = if on_markers {
-        filter_targets(&mut targets, cutoff, &file)?
+        filter_targets(&mut targets, cutoff, args.end_padding.into(), &file)?
     } else {
         crate::pipeline::markers::FilterOutcome {
             cutoff_hz: cutoff,
@@ -179,6 +185,7 @@ pub fn run(args: IkArgs) -> Result<()> {
             &solved.valid,
             cutoff,
             fs,
+            args.end_padding.into(),
             &file,
         )?;
     }
@@ -257,6 +264,7 @@ pub fn run(args: IkArgs) -> Result<()> {
         "frames": n,
         "rate_hz": fs,
         "marker_cutoff_hz": cutoff,
+        "end_padding": format!("{:?}", args.end_padding).to_lowercase(),
         "filter_applied_to": if on_markers { "markers" } else { "coordinates" },
         "marker_weights": by_name,
         "marker_cutoff_rule": match args.cutoff { Cutoff::Auto => "residual analysis (Winter), median over coordinates", Cutoff::Hz(_) => "given" },
@@ -319,6 +327,24 @@ pub enum FilterArg {
     Markers,
     /// Joint coordinates after IK.
     Coordinates,
+}
+
+/// `--end-padding`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PaddingArg {
+    /// Reflection about a local parabola (biodyn's default).
+    Trend,
+    /// SciPy's odd extension about the end sample.
+    Odd,
+}
+
+impl From<PaddingArg> for EndPaddingSetting {
+    fn from(p: PaddingArg) -> Self {
+        match p {
+            PaddingArg::Trend => EndPaddingSetting::Trend,
+            PaddingArg::Odd => EndPaddingSetting::Odd,
+        }
+    }
 }
 
 /// `--cutoff`: a frequency in Hz (0 = no filter) or `auto` (Winter's residual analysis).

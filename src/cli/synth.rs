@@ -51,6 +51,10 @@ pub struct StsArgs {
     /// Overwrite existing files.
     #[arg(long)]
     pub force: bool,
+    /// Do not write truth/ (the shipped sample session: the truth is 5 MB of CSV and
+    /// the same command without this flag regenerates it).
+    #[arg(long)]
+    pub no_truth: bool,
 }
 
 /// Subject identifier written to the tables and `session.toml`.
@@ -79,7 +83,9 @@ fn run_sts(a: &StsArgs) -> Result<()> {
     let mut targets: Vec<PathBuf> = Vec::new();
     for p in &plan {
         targets.push(a.out.join(format!("{}.c3d", p.name)));
-        targets.push(truth_dir.join(format!("{}_truth.csv", p.name)));
+        if !a.no_truth {
+            targets.push(truth_dir.join(format!("{}_truth.csv", p.name)));
+        }
     }
     targets.push(a.out.join("session.toml"));
     targets.push(a.out.join("README.md"));
@@ -105,16 +111,20 @@ fn run_sts(a: &StsArgs) -> Result<()> {
         a.seed
     );
     let trials = session::generate_all(&plan).context("generating the synthetic session")?;
-    std::fs::create_dir_all(&truth_dir)
-        .with_context(|| format!("cannot create {}", truth_dir.display()))?;
+    if !a.no_truth {
+        std::fs::create_dir_all(&truth_dir)
+            .with_context(|| format!("cannot create {}", truth_dir.display()))?;
+    }
     for (p, t) in plan.iter().zip(&trials) {
         let c3d = a.out.join(format!("{}.c3d", p.name));
         let bytes = t.c3d_bytes();
         write_bytes(&c3d, &bytes)?;
         let cond = p.condition.map(|c| c.name()).unwrap_or("static");
-        truth_table(t, &p.name, cond)
-            .write_csv(&truth_dir.join(format!("{}_truth.csv", p.name)))
-            .with_context(|| format!("writing the truth of {}", p.name))?;
+        if !a.no_truth {
+            truth_table(t, &p.name, cond)
+                .write_csv(&truth_dir.join(format!("{}_truth.csv", p.name)))
+                .with_context(|| format!("writing the truth of {}", p.name))?;
+        }
         eprintln!(
             "  {}: {} frames, {:.1} kB",
             c3d.display(),
@@ -354,8 +364,21 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
         "The static trial is {STATIC_DURATION_S} s of quiet standing in the standing posture of the rises, \
          feet on plates 1 and 2, seat plate unloaded.\n\n"
     );
-    r += "## Truth (`truth/<trial>_truth.csv`)\n\n\
-          Tidy CSV, one row per frame × joint × tangent DOF: `subject, trial, condition, frame, time_s, \
+    r += "## Truth (`truth/<trial>_truth.csv`)\n\n";
+    if a.no_truth {
+        r += &format!(
+            "Not written here (`--no-truth`; 5 MB of CSV): the same command without `--no-truth` \
+             (`biodyn synth sts --out DIR --mass {} --height {} --sex {} --seed {} --noise-mm {}{}`) \
+             regenerates this session exactly, with `truth/`.\n\n",
+            a.subject.mass,
+            a.subject.height,
+            sex_name(a.subject.sex),
+            a.seed,
+            a.noise_mm,
+            if a.float { " --float" } else { "" }
+        );
+    }
+    r += "Tidy CSV, one row per frame × joint × tangent DOF: `subject, trial, condition, frame, time_s, \
           joint, dof, q, qd, qdd, tau`. `frame` counts from 0 at `time_s = 0` (the first C3D frame). \
           `q` is the joint coordinate as in biodyn's `kinematics` table (root translation `tx ty tz` in m; \
           rotations as the components `rx ry rz` of the rotation vector of the joint rotation, rad), \

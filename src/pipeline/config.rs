@@ -45,6 +45,20 @@ pub enum FilterTarget {
     Coordinates,
 }
 
+/// How a filtered series is extended at its ends (see
+/// [`crate::signal::EndPadding`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum EndPaddingSetting {
+    /// SciPy's odd extension about the end sample (the default of version-1 files
+    /// that do not name it).
+    #[default]
+    Odd,
+    /// Reflection about a local parabola fitted to one cut-off period at each end,
+    /// extended by two cut-off periods.
+    Trend,
+}
+
 /// Source of the marker calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -66,6 +80,9 @@ pub struct MarkerStage {
     /// Where the low-pass is applied.
     #[serde(default = "default_filter")]
     pub filter: FilterTarget,
+    /// End extension of the low-pass.
+    #[serde(default)]
+    pub end_padding: EndPaddingSetting,
 }
 
 fn default_filter() -> FilterTarget {
@@ -117,6 +134,9 @@ pub struct ForceStage {
     pub cutoff_hz: CutoffSetting,
     /// Vertical force below which a plate is unloaded (N).
     pub cop_threshold_n: f64,
+    /// End extension of the low-pass.
+    #[serde(default)]
+    pub end_padding: EndPaddingSetting,
 }
 
 /// `[residuals]`: OpenSim checklist thresholds.

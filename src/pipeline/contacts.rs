@@ -2,11 +2,17 @@
 //! and their assignment to the bodies they push on.
 //!
 //! Each plate's wrench on the subject is kept as `(force, moment about the world
-//! origin)` so that RNEA can apply it to any body. Below the vertical-force threshold a
-//! plate is unloaded: its wrench is zero and its COP is NaN (a seat after seat-off).
+//! origin)` so that RNEA can apply it to any body. Frames whose *raw* vertical force is
+//! below the threshold are zeroed before the low-pass ([`zero_unloaded`]), so an
+//! unloaded plate's offset never reaches a body while the filtered load fades out
+//! exactly as the equally filtered motion does (a seat at seat-off; thresholding after
+//! the filter would drop up to the threshold's worth of real load). The COP is NaN
+//! where the filtered vertical force is below the threshold.
 //! `auto` assignment picks the body with the most contact points (model frames of kind
 //! `Contact`) over the plate's surface while it is loaded, and refuses ties.
 
+use super::config::EndPaddingSetting;
+use super::filter::lowpass;
 use nalgebra::{DVector, Matrix3, Vector3};
 
 use super::error::{PipelineError, Stage};
@@ -15,7 +21,7 @@ use crate::io::Trial;
 use crate::io::mot::GrfSet;
 use crate::kinematics::{forward_kinematics, frame_position_world};
 use crate::model::{Data, FrameKind, Model};
-use crate::signal::{Butterworth, ButterworthSpec, FilterWorkspace, ShortRunPolicy};
+use crate::signal::{FilterWorkspace, ShortRunPolicy};
 
 /// One plate's loads at the marker rate, lab frame with +z up.
 #[derive(Debug, Clone)]
@@ -177,6 +183,22 @@ pub fn plates_from_grf(
         .collect()
 }
 
+/// Zero the wrench of every frame whose vertical force is below `threshold_n` (raw,
+/// before filtering; see the module notes). Returns the number of plate frames zeroed.
+pub fn zero_unloaded(plates: &mut [PlateSeries], threshold_n: f64) -> usize {
+    let mut zeroed = 0;
+    for p in plates.iter_mut() {
+        for (f, m) in p.force.iter_mut().zip(p.moment_origin.iter_mut()) {
+            if f.z < threshold_n {
+                *f = Vector3::zeros();
+                *m = Vector3::zeros();
+                zeroed += 1;
+            }
+        }
+    }
+    zeroed
+}
+
 /// Zero-phase low-pass of every force and moment component (2nd order, −3 dB at
 /// `cutoff_hz` after both passes), the same filter as the markers so that the motion
 /// and the loads keep the same bandwidth (mismatched cut-offs create spurious joint
@@ -185,6 +207,7 @@ pub fn filter_plates(
     plates: &mut [PlateSeries],
     cutoff_hz: f64,
     rate_hz: f64,
+    padding: EndPaddingSetting,
     file: &str,
 ) -> Result<(), PipelineError> {
     let Some(n) = plates.first().map(|p| p.len()) else {
@@ -193,11 +216,8 @@ pub fn filter_plates(
     if cutoff_hz <= 0.0 || n <= 3 * 9 {
         return Ok(());
     }
-    let f = Butterworth::new(
-        ButterworthSpec::lowpass(2, cutoff_hz).zero_phase_3db(),
-        rate_hz,
-    )
-    .map_err(|e| PipelineError::trial(file, Stage::Contacts, format!("plate filter: {e}")))?;
+    let f = lowpass(cutoff_hz, rate_hz, padding)
+        .map_err(|e| PipelineError::trial(file, Stage::Contacts, format!("plate filter: {e}")))?;
     let mut ws = FilterWorkspace::with_capacity(&f, n);
     let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
     for p in plates.iter_mut() {

@@ -145,12 +145,12 @@ pub fn inverse_dynamics(
                 loads_ok = false;
                 continue;
             }
-            if s.loaded(k, thr) {
-                ext.push(ExternalWrench {
-                    body,
-                    wrench_world: Force::new(s.force[k], s.moment_origin[k]),
-                });
-            }
+            // Applied at every frame (zero where the raw load was below the threshold,
+            // see `contacts::zero_unloaded`), so the load fades out with the motion.
+            ext.push(ExternalWrench {
+                body,
+                wrench_world: Force::new(s.force[k], s.moment_origin[k]),
+            });
         }
         if !loads_ok {
             continue;

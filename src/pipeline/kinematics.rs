@@ -4,6 +4,8 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use super::config::EndPaddingSetting;
+use super::filter::lowpass;
 use nalgebra::{DVector, Vector3};
 
 use super::error::{PipelineError, Stage};
@@ -13,7 +15,7 @@ use crate::kinematics::{
     calibrate_segment_lengths, mean_frame, tangent_derivatives, track,
 };
 use crate::model::{Data, JointKind, Model};
-use crate::signal::{Butterworth, ButterworthSpec, FilterWorkspace, ShortRunPolicy};
+use crate::signal::{FilterWorkspace, ShortRunPolicy};
 
 /// How marker positions on the segments are calibrated.
 #[derive(Debug, Clone, Copy)]
@@ -240,17 +242,14 @@ pub fn filter_coordinates(
     valid: &[bool],
     cutoff_hz: f64,
     rate_hz: f64,
+    padding: EndPaddingSetting,
     file: &str,
 ) -> Result<usize, PipelineError> {
     let n = q.len();
     if cutoff_hz <= 0.0 || n <= 3 * 9 {
         return Ok(0);
     }
-    let f = Butterworth::new(
-        ButterworthSpec::lowpass(2, cutoff_hz).zero_phase_3db(),
-        rate_hz,
-    )
-    .map_err(|e| {
+    let f = lowpass(cutoff_hz, rate_hz, padding).map_err(|e| {
         PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
     })?;
     // Quaternion sign continuity (q and −q are the same rotation).

@@ -87,34 +87,44 @@ pub fn com_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -
 
 /// `cop`: per plate, `global` (all loaded plates, seed 001 eq. 3) and `feet` (floor
 /// plates only, with `bos_distance` = signed distance to the base-of-support edge,
-/// > 0 inside). m, N, N·m; NaN when unloaded.
-pub fn cop_table(id: &TrialId, plate_names: &[String], d: &TrialDynamics, time: &[f64]) -> Table {
+/// positive inside). m, N, N·m; NaN when unloaded. `fz` is the filtered vertical force the
+/// dynamics used; `fz_raw` (plates only, from `raw_fz[plate][frame]`) the force before
+/// the unloaded-frame zeroing and the low-pass, for event timing.
+pub fn cop_table(
+    id: &TrialId,
+    plate_names: &[String],
+    raw_fz: &[Vec<f64>],
+    d: &TrialDynamics,
+    time: &[f64],
+) -> Table {
     let n = d.n_frames;
     let (mut frames, mut times, mut names) = (vec![], vec![], vec![]);
-    let mut c: [Vec<f64>; 6] = Default::default();
+    let mut c: [Vec<f64>; 7] = Default::default();
     let nan = f64::NAN;
     for k in 0..n {
-        let mut push = |name: &str, p: nalgebra::Vector3<f64>, fz: f64, free: f64, bos: f64| {
-            frames.push(k as i64);
-            times.push(time[k]);
-            names.push(name.to_string());
-            for (j, v) in [p.x, p.y, p.z, fz, free, bos].into_iter().enumerate() {
-                c[j].push(v);
-            }
-        };
+        let mut push =
+            |name: &str, p: nalgebra::Vector3<f64>, fz: f64, raw: f64, free: f64, bos: f64| {
+                frames.push(k as i64);
+                times.push(time[k]);
+                names.push(name.to_string());
+                for (j, v) in [p.x, p.y, p.z, fz, raw, free, bos].into_iter().enumerate() {
+                    c[j].push(v);
+                }
+            };
         for (p, name) in plate_names.iter().enumerate() {
             let (x, fz, free) = d.cop[p * n + k];
-            push(name, x, fz, free, nan);
+            let raw = raw_fz.get(p).and_then(|v| v.get(k)).copied().unwrap_or(nan);
+            push(name, x, fz, raw, free, nan);
         }
         let (g, fz) = d.global_cop[k];
-        push("global", g, fz, nan, nan);
+        push("global", g, fz, nan, nan, nan);
         let (f, bos) = d.feet_cop[k];
-        push("feet", f, nan, nan, bos);
+        push("feet", f, nan, nan, nan, bos);
     }
     let mut t = Table::new("cop");
     id_columns(&mut t, id, &frames, &times);
     t.push("plate", Column::Str(names));
-    for (name, col) in ["x", "y", "z", "fz", "free_moment", "bos_distance"]
+    for (name, col) in ["x", "y", "z", "fz", "fz_raw", "free_moment", "bos_distance"]
         .iter()
         .zip(c)
     {

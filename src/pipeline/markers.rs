@@ -4,14 +4,15 @@
 
 use std::collections::BTreeMap;
 
+use super::config::EndPaddingSetting;
+use super::filter::lowpass;
 use nalgebra::{Matrix3, Vector3};
 
 use super::error::{PipelineError, Stage};
 use crate::io::Trial;
 use crate::model::{FrameKind, Model};
 use crate::signal::{
-    Butterworth, ButterworthSpec, FilterWorkspace, ResidualConfig, ShortRunPolicy, finite_runs,
-    residual_analysis,
+    FilterWorkspace, ResidualConfig, ShortRunPolicy, finite_runs, residual_analysis,
 };
 
 /// Where an IK target comes from.
@@ -176,6 +177,7 @@ pub struct FilterOutcome {
 pub fn filter_targets(
     t: &mut MarkerTargets,
     cutoff_hz: f64,
+    padding: EndPaddingSetting,
     file: &str,
 ) -> Result<FilterOutcome, PipelineError> {
     let n = t.n_frames;
@@ -185,11 +187,8 @@ pub fn filter_targets(
             dropped_samples: 0,
         });
     }
-    let f = Butterworth::new(
-        ButterworthSpec::lowpass(2, cutoff_hz).zero_phase_3db(),
-        t.rate_hz,
-    )
-    .map_err(|e| PipelineError::trial(file, Stage::Ik, format!("marker filter: {e}")))?;
+    let f = lowpass(cutoff_hz, t.rate_hz, padding)
+        .map_err(|e| PipelineError::trial(file, Stage::Ik, format!("marker filter: {e}")))?;
     let m = t.n_markers();
     let mut ws = FilterWorkspace::with_capacity(&f, n);
     let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);

@@ -8,6 +8,7 @@
 //!   lab → +z-up rotation, zero-phase marker filtering, residual-analysis cut-off.
 //! * [`kinematics`] — calibration (segment lengths, marker layout), IK of a trial,
 //!   optional coordinate filtering, tangent-space derivatives.
+//! * [`filter`] — the zero-phase low-pass shared by markers, coordinates and loads.
 //! * [`contacts`] — plate / GRF series at the marker rate and their bodies.
 //! * [`dynamics`] — RNEA per frame: joint loads, root residual, COM, COP, base of
 //!   support.
@@ -20,6 +21,7 @@ pub mod config;
 pub mod contacts;
 pub mod dynamics;
 pub mod error;
+pub mod filter;
 pub mod id;
 pub mod ik;
 pub mod kinematics;

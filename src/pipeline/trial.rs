@@ -9,6 +9,7 @@ use super::TrialId;
 use super::config::{CalibrationFrom, CutoffSetting, FilterTarget, PipelineConfig};
 use super::contacts::{
     Assignment, PlateSeries, assign_auto, filter_plates, plates_from_grf, plates_from_trial,
+    zero_unloaded,
 };
 use super::dynamics::{DynamicsOptions, TrialDynamics, inverse_dynamics};
 use super::error::{PipelineError, Stage};
@@ -131,7 +132,7 @@ pub fn process_trial(
     // Marker filtering (before calibration, which then sees the same targets as IK).
     let t0 = std::time::Instant::now();
     let marker_filter = if cfg.markers.filter == FilterTarget::Markers {
-        filter_targets(&mut targets, marker_cutoff, file)?
+        filter_targets(&mut targets, marker_cutoff, cfg.markers.end_padding, file)?
     } else {
         super::markers::FilterOutcome {
             cutoff_hz: 0.0,
@@ -196,6 +197,7 @@ pub fn process_trial(
                 &solved.valid,
                 marker_cutoff,
                 fs,
+                cfg.markers.end_padding,
                 file,
             )?;
         }
@@ -204,7 +206,8 @@ pub fn process_trial(
     let n = targets.n_frames;
     let t_first = trial.first_frame.saturating_sub(1) as f64 / fs;
     let time: Vec<f64> = (0..n).map(|k| t_first + k as f64 / fs).collect();
-    // Contacts.
+    // Contacts (the raw vertical forces are kept for the `cop` table).
+    let mut raw_fz: Vec<Vec<f64>> = Vec::new();
     let (plates, assignments) = times.time(
         Stage::Contacts,
         || -> Result<(Vec<PlateSeries>, Vec<Assignment>), PipelineError> {
@@ -227,7 +230,12 @@ pub fn process_trial(
                     ));
                 }
             }
-            filter_plates(&mut plates, force_cutoff, fs, file)?;
+            raw_fz = plates
+                .iter()
+                .map(|p| p.force.iter().map(|f| f.z).collect())
+                .collect();
+            zero_unloaded(&mut plates, cfg.forces.cop_threshold_n);
+            filter_plates(&mut plates, force_cutoff, fs, cfg.forces.end_padding, file)?;
             let thr = cfg.forces.cop_threshold_n;
             let mut asg = Vec::with_capacity(plates.len());
             for p in 0..plates.len() {
@@ -313,7 +321,7 @@ pub fn process_trial(
         marker_fit_table(model, id, traj, &targets.names, &time),
         joint_loads_table(model, id, &dynamics, &time),
         com_table(model, id, &dynamics, &time),
-        cop_table(id, &plate_names, &dynamics, &time),
+        cop_table(id, &plate_names, &raw_fz, &dynamics, &time),
         residuals_table(id, &dynamics, &time),
     ];
     let (ik_labels, ik_rows) = mot_columns(model, traj);

@@ -46,6 +46,9 @@ pub struct PlateData {
     pub body: Option<String>,
     /// Vertical force per frame (N, filtered; kept when unloaded).
     pub fz: Vec<f64>,
+    /// Vertical force before the pipeline's zeroing and low-pass (N; the filtered one
+    /// for outputs that predate the `fz_raw` column).
+    pub fz_raw: Vec<f64>,
     /// COP per frame (m, lab; NaN when unloaded).
     pub cop: [Vec<f64>; 3],
 }
@@ -254,6 +257,7 @@ impl TrialData {
             f64s(&cop_t, "z", &cop_p)?,
             f64s(&cop_t, "fz", &cop_p)?,
         );
+        let cfz_raw = f64s(&cop_t, "fz_raw", &cop_p).unwrap_or(cfz);
         let assigned: Vec<(usize, String, Option<String>)> = summary["plates"]
             .as_array()
             .map(|a| {
@@ -275,6 +279,7 @@ impl TrialData {
                 name: name.clone(),
                 body: body.clone(),
                 fz: vec![f64::NAN; n],
+                fz_raw: vec![f64::NAN; n],
                 cop: std::array::from_fn(|_| vec![f64::NAN; n]),
             })
             .collect();
@@ -290,6 +295,7 @@ impl TrialData {
                 global_cop[2][k] = cz[r];
             } else if let Some(p) = plates.iter_mut().find(|p| p.name == pname[r]) {
                 p.fz[k] = cfz[r];
+                p.fz_raw[k] = cfz_raw[r];
                 p.cop[0][k] = cx[r];
                 p.cop[1][k] = cy[r];
                 p.cop[2][k] = cz[r];

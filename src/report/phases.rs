@@ -428,8 +428,9 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     // Seat load.
     let (seat_source, seat_load) = match seat {
         Some(i) => (
+            // Unfiltered: the low-pass would round the unloading over ± 1/cut-off.
             SeatSource::Plate(t.plates[i].number, t.plates[i].name.clone()),
-            t.plates[i].fz.clone(),
+            t.plates[i].fz_raw.clone(),
         ),
         None if !floor.is_empty() => {
             let w_stand = stand_run.and_then(|(a, b)| {
@@ -845,15 +846,17 @@ mod tests {
                 }) + 0.5 * noise()
             })
             .collect();
-        let seat = f.filtfilt(&seat).unwrap();
+        let seat_raw = seat;
+        let seat = f.filtfilt(&seat_raw).unwrap();
         let feet: Vec<f64> = (0..n).map(|k| m * (g + az[k]) - seat[k]).collect();
         let zeros = vec![0.0; n];
-        let plate = |number: usize, body: &str, fz: Vec<f64>, h: f64| PlateData {
+        let plate = |number: usize, body: &str, fz: Vec<f64>, raw: Vec<f64>, h: f64| PlateData {
             number,
             name: format!("FP{number}"),
             body: Some(body.into()),
             cop: [zeros.clone(), zeros.clone(), vec![h; n]],
             fz,
+            fz_raw: raw,
         };
         let t = TrialData {
             name: "synthetic".into(),
@@ -869,8 +872,8 @@ mod tests {
             },
             body_com: Default::default(),
             plates: vec![
-                plate(1, "foot_l", feet, 0.0),
-                plate(2, "pelvis", seat, 0.45),
+                plate(1, "foot_l", feet.clone(), feet, 0.0),
+                plate(2, "pelvis", seat, seat_raw, 0.45),
             ],
             global_cop: Default::default(),
             loads: Default::default(),

@@ -103,6 +103,34 @@ pub struct FilterReport {
     pub nan_samples: usize,
 }
 
+/// How a run of samples is extended at each end before the forward-backward pass.
+///
+/// The extension decides what the filter "sees" beyond the data and therefore the
+/// filtered values, rates and accelerations near the ends.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum EndPadding {
+    /// SciPy's `sosfiltfilt` default: point reflection `2·x[0] − x[k]` about the end
+    /// sample over `padlen` samples. The end sample's own noise offsets the whole
+    /// extension (a step of twice the noise), and the reflection turns the local
+    /// curvature over, so filtered accelerations are pulled towards zero at the ends.
+    #[default]
+    Odd,
+    /// Reflection about a local least-squares trend: a polynomial `P` of `degree`
+    /// (0–2) fitted to the `window` samples at each end, the extension
+    /// `P(−k) + (P(k) − x[k])` (the trend continued, the residuals point-reflected)
+    /// over `len` samples (at least `padlen`, at most the run length − 1). The pivot's
+    /// noise falls with √window and, with `degree = 2`, the local acceleration
+    /// carries on through the end instead of being reflected to zero.
+    Trend {
+        /// Degree of the local trend (0 constant, 1 line, 2 parabola).
+        degree: usize,
+        /// Samples fitted at each end.
+        window: usize,
+        /// Samples of extension at each end.
+        len: usize,
+    },
+}
+
 /// Scratch memory for filtering, reusable across channels and filters. It grows to the
 /// longest (run + 2·padding) seen and is never shrunk.
 #[derive(Debug, Clone, Default)]
@@ -120,7 +148,7 @@ impl FilterWorkspace {
     /// Workspace preallocated for signals of up to `n` samples with `filter`.
     pub fn with_capacity(filter: &Butterworth, n: usize) -> Self {
         Self {
-            ext: Vec::with_capacity(n + 2 * filter.padlen()),
+            ext: Vec::with_capacity(n + 2 * filter.pad_for(n.max(filter.padlen() + 1))),
             input: Vec::with_capacity(n),
         }
     }
@@ -145,6 +173,7 @@ pub struct Butterworth {
     design_cutoff_hz: f64,
     sections: Vec<Section>,
     padlen: usize,
+    padding: EndPadding,
 }
 
 /// Winter's correction factor `C = (2^(1/2) − 1)^(1/(2N))` for a forward-backward
@@ -256,7 +285,39 @@ impl Butterworth {
             design_cutoff_hz,
             sections,
             padlen,
+            padding: EndPadding::Odd,
         })
+    }
+
+    /// The same filter with another end extension (see [`EndPadding`]). Degrees
+    /// above 2 are clamped to 2; a zero window to 1.
+    pub fn with_padding(mut self, padding: EndPadding) -> Self {
+        self.padding = match padding {
+            EndPadding::Odd => EndPadding::Odd,
+            EndPadding::Trend {
+                degree,
+                window,
+                len,
+            } => EndPadding::Trend {
+                degree: degree.min(2),
+                window: window.max(1),
+                len: len.max(self.padlen),
+            },
+        };
+        self
+    }
+
+    /// How runs are extended at their ends.
+    pub fn padding(&self) -> EndPadding {
+        self.padding
+    }
+
+    /// Samples of extension at each end of a run of `n > padlen` samples.
+    fn pad_for(&self, n: usize) -> usize {
+        match self.padding {
+            EndPadding::Odd => self.padlen,
+            EndPadding::Trend { len, .. } => len.min(n - 1),
+        }
     }
 
     /// The request this filter was built from.
@@ -439,15 +500,28 @@ impl Butterworth {
     /// Forward-backward filter of one finite run with `x.len() > padlen`.
     fn run(&self, x: &[f64], out: &mut [f64], ws: &mut FilterWorkspace) {
         let n = x.len();
-        let p = self.padlen;
+        let p = self.pad_for(n);
         let ext = &mut ws.ext;
         ext.clear();
         ext.reserve(n + 2 * p);
-        // Odd extension: 2·x[0] − x[p..1], x, 2·x[n−1] − x[n−2..n−2−p].
-        let (x0, xn) = (x[0], x[n - 1]);
-        ext.extend((1..=p).rev().map(|i| 2.0 * x0 - x[i]));
-        ext.extend_from_slice(x);
-        ext.extend((1..=p).map(|i| 2.0 * xn - x[n - 1 - i]));
+        match self.padding {
+            // Odd extension: 2·x[0] − x[p..1], x, 2·x[n−1] − x[n−2..n−2−p].
+            EndPadding::Odd => {
+                let (x0, xn) = (x[0], x[n - 1]);
+                ext.extend((1..=p).rev().map(|i| 2.0 * x0 - x[i]));
+                ext.extend_from_slice(x);
+                ext.extend((1..=p).map(|i| 2.0 * xn - x[n - 1 - i]));
+            }
+            EndPadding::Trend { degree, window, .. } => {
+                let w = window.min(n);
+                // Trend at the start in k = distance from x[0]; at the end from x[n−1].
+                let head = Trend::fit(x[..w].iter().copied(), degree);
+                let tail = Trend::fit(x[n - w..].iter().rev().copied(), degree);
+                ext.extend((1..=p).rev().map(|k| head.reflect(k, x[k])));
+                ext.extend_from_slice(x);
+                ext.extend((1..=p).map(|k| tail.reflect(k, x[n - 1 - k])));
+            }
+        }
 
         // Forward pass, initial state zi · ext[0].
         let e0 = ext[0];
@@ -479,6 +553,55 @@ impl Butterworth {
             }
         }
         out.copy_from_slice(&ext[p..p + n]);
+    }
+}
+
+/// A local polynomial trend `c0 + c1 k + c2 k²` in the distance `k` (samples) from a
+/// run's end, fitted by least squares.
+#[derive(Debug, Clone, Copy)]
+struct Trend([f64; 3]);
+
+impl Trend {
+    /// Fit `degree` (0–2) to the samples `y` at k = 0, 1, 2, … (reduced to what the
+    /// number of samples supports).
+    fn fit(y: impl Iterator<Item = f64> + Clone, degree: usize) -> Trend {
+        let n = y.clone().count();
+        let d = degree.min(n.saturating_sub(1)).min(2);
+        // Normal equations on k centred at its mean (well conditioned for long windows).
+        let kc = (n as f64 - 1.0) / 2.0;
+        let mut ata = nalgebra::Matrix3::<f64>::zeros();
+        let mut atb = nalgebra::Vector3::<f64>::zeros();
+        for (i, v) in y.enumerate() {
+            let u = i as f64 - kc;
+            let basis = [1.0, u, u * u];
+            for r in 0..=d {
+                atb[r] += basis[r] * v;
+                for c in 0..=d {
+                    ata[(r, c)] += basis[r] * basis[c];
+                }
+            }
+        }
+        for r in d + 1..3 {
+            ata[(r, r)] = 1.0;
+        }
+        let b = ata.lu().solve(&atb).unwrap_or_default();
+        // Back to powers of k: u = k − kc.
+        Trend([
+            b[0] - b[1] * kc + b[2] * kc * kc,
+            b[1] - 2.0 * b[2] * kc,
+            b[2],
+        ])
+    }
+
+    fn at(&self, k: f64) -> f64 {
+        self.0[0] + k * (self.0[1] + k * self.0[2])
+    }
+
+    /// Extension sample at distance `k` beyond the end, from the data sample at `k`
+    /// inside: the trend continued plus the residual reflected.
+    fn reflect(&self, k: usize, x_k: f64) -> f64 {
+        let k = k as f64;
+        self.at(-k) + self.at(k) - x_k
     }
 }
 

@@ -53,8 +53,8 @@ mod runs;
 mod spline;
 
 pub use butterworth::{
-    Butterworth, ButterworthSpec, CutoffConvention, FilterKind, FilterReport, FilterWorkspace,
-    ShortRunPolicy, zero_phase_correction_factor, zero_phase_design_cutoff,
+    Butterworth, ButterworthSpec, CutoffConvention, EndPadding, FilterKind, FilterReport,
+    FilterWorkspace, ShortRunPolicy, zero_phase_correction_factor, zero_phase_design_cutoff,
 };
 pub use derivative::{
     first_derivative, first_derivative_columns, first_derivative_into, second_derivative,

@@ -113,17 +113,12 @@ impl StsDesign {
         // margins inside the feet and under the seat (docs/methods/synth.md).
         let (u_peak, u_so, com, hip, hx, hz) = match condition {
             // Nearly quasi-static: the COM is 5 cm ahead of the heels at seat-off.
-            Condition::Slow => (0.40, 0.30, (0.209, 1.13, -0.93), (0.019, 0.15), 0.96, 0.915),
+            // The legs finish with every other profile, at the end of the rise (the
+            // search's 0.96 / 0.915 left 0.24 s of sub-noise settling after them).
+            Condition::Slow => (0.40, 0.30, (0.209, 1.13, -0.93), (0.019, 0.15), 1.0, 1.0),
             // Momentum transfer: the COM reaches seat-off over the heels moving forward
             // at 1.6 times its mean flexion-phase speed, braking.
-            Condition::Fast => (
-                0.38,
-                0.349,
-                (0.122, 1.62, -0.856),
-                (0.012, 0.22),
-                1.0,
-                0.947,
-            ),
+            Condition::Fast => (0.38, 0.349, (0.122, 1.62, -0.856), (0.012, 0.22), 1.0, 1.0),
         };
         StsDesign {
             seated,

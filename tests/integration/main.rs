@@ -19,6 +19,7 @@ mod models;
 mod pipeline;
 mod report_sts;
 mod signal;
+mod sts_recovery;
 mod synth;
 mod tables;
 mod util;

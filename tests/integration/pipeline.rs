@@ -91,7 +91,7 @@ fn pipeline_without_calibration() -> PipelineConfig {
         .1;
     let text = text
         .replace("markers = \"static\"", "markers = \"none\"")
-        .replace("cutoff_hz = 6.0", "cutoff_hz = 0");
+        .replace("cutoff_hz = 4.0", "cutoff_hz = 0");
     PipelineConfig::parse(&text, "test").unwrap()
 }
 
@@ -467,7 +467,16 @@ fn coordinate_filter_is_sign_safe_and_low_pass() {
         })
         .collect();
     let valid = vec![true; n];
-    filter_coordinates(&model, &mut q, &valid, 6.0, fs, "test").unwrap();
+    filter_coordinates(
+        &model,
+        &mut q,
+        &valid,
+        6.0,
+        fs,
+        biodyn::pipeline::config::EndPaddingSetting::Trend,
+        "test",
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     for k in 20..n - 20 {
         let got = biodyn::model::quat_from_slice(&q[k].as_slice()[j.idx_q..j.idx_q + 4]);

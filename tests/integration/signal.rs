@@ -9,10 +9,10 @@
 use std::f64::consts::PI;
 
 use biodyn::signal::{
-    Butterworth, ButterworthSpec, CutoffConvention, FilterKind, FilterWorkspace, ResidualConfig,
-    ShortRunPolicy, SignalError, SmoothingSpline, SplineSmoothing, first_derivative,
-    first_derivative_into, residual_analysis, second_derivative, second_derivative_into,
-    zero_phase_correction_factor, zero_phase_design_cutoff,
+    Butterworth, ButterworthSpec, CutoffConvention, EndPadding, FilterKind, FilterWorkspace,
+    ResidualConfig, ShortRunPolicy, SignalError, SmoothingSpline, SplineSmoothing,
+    first_derivative, first_derivative_into, residual_analysis, second_derivative,
+    second_derivative_into, zero_phase_correction_factor, zero_phase_design_cutoff,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng, rngs::StdRng};
@@ -812,5 +812,107 @@ fn own_filtfilt_equals_sci_rs_sosfiltfilt() {
         let theirs = sci_rs_filtfilt(&f, &x);
         let d = max_abs_diff(&ours, &theirs) / max_abs(&theirs).max(1.0);
         assert!(d < 1e-11, "{spec:?}: {d:e}");
+    }
+}
+
+fn trend_filter(fs: f64, fc: f64) -> Butterworth {
+    let period = (fs / fc).round() as usize;
+    Butterworth::new(ButterworthSpec::lowpass(2, fc).zero_phase_3db(), fs)
+        .unwrap()
+        .with_padding(EndPadding::Trend {
+            degree: 2,
+            window: period,
+            len: 2 * period,
+        })
+}
+
+#[test]
+fn trend_padding_carries_a_parabola_through_the_ends() {
+    // The forward-backward Butterworth is maximally flat (|H|² = 1/(1 + (f/fc)⁴) for
+    // order 2), so a parabola passes unchanged in the interior. With the trend
+    // extension the ends see the same parabola continued and pass unchanged too (up
+    // to the start-up transient of the initial conditions, decayed over the two
+    // periods of extension); the odd extension turns the curvature over at the ends.
+    let (fs, fc, n) = (100.0, 4.0, 300);
+    let x: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            0.3 + 0.8 * t - 2.5 * t * t
+        })
+        .collect();
+    let trend = trend_filter(fs, fc).filtfilt(&x).unwrap();
+    let odd = Butterworth::new(ButterworthSpec::lowpass(2, fc).zero_phase_3db(), fs)
+        .unwrap()
+        .filtfilt(&x)
+        .unwrap();
+    let mid = (trend[n / 2] - x[n / 2]).abs();
+    let worst_trend = max_abs_diff(&trend, &x);
+    let worst_odd = max_abs_diff(&odd, &x);
+    eprintln!("parabola: mid error {mid:.1e}, worst trend {worst_trend:.2e}, odd {worst_odd:.2e}");
+    assert!(mid < 1e-9, "interior: {mid:e}");
+    assert!(worst_trend < 2e-5, "trend padding: {worst_trend:e}");
+    assert!(
+        worst_odd > 1e3 * worst_trend,
+        "odd padding bends the ends: {worst_odd:e}"
+    );
+    // Acceleration at the ends: −5 m/s² carried through with the trend extension,
+    // pulled towards zero by the odd one.
+    let acc = |y: &[f64]| second_derivative(y, fs).unwrap();
+    let (at, ao) = (acc(&trend), acc(&odd));
+    eprintln!(
+        "end accelerations: trend {:.3} / {:.3}, odd {:.3} / {:.3} (true −5)",
+        at[0],
+        at[n - 1],
+        ao[0],
+        ao[n - 1]
+    );
+    assert!((at[0] + 5.0).abs() < 0.05 && (at[n - 1] + 5.0).abs() < 0.05);
+    assert!((ao[0] + 5.0).abs() > 1.0 && (ao[n - 1] + 5.0).abs() > 1.0);
+    // A straight line (2 units/s) too, up to the same start-up transient.
+    let line: Vec<f64> = (0..n).map(|k| 1.0 - 0.02 * k as f64).collect();
+    let y = trend_filter(fs, fc).filtfilt(&line).unwrap();
+    let e = max_abs_diff(&y, &line);
+    eprintln!("line: worst {e:.2e}");
+    assert!(e < 2e-5, "line: {e:e}");
+}
+
+#[test]
+fn trend_padding_keeps_end_noise_near_the_interior_level() {
+    // White noise on a constant: the odd extension reflects about the end sample, so
+    // the end value carries that sample's noise; the trend extension pivots on a fit
+    // over one cut-off period. Compare the error at the end frame and at an interior
+    // frame over 400 seeded trials: values and rates come out with about half the
+    // odd extension's end error; accelerations stay at the interior level (the odd
+    // extension forces them towards zero at the ends — a bias when the motion does
+    // accelerate there, see the parabola test).
+    let (fs, fc, n) = (100.0, 4.0, 200);
+    let trend = trend_filter(fs, fc);
+    let odd = Butterworth::new(ButterworthSpec::lowpass(2, fc).zero_phase_3db(), fs).unwrap();
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut acc = [[0.0f64; 3]; 4]; // [trend end, trend mid, odd end, odd mid] × [x, v, a]
+    for _ in 0..400 {
+        let x: Vec<f64> = (0..n).map(|_| gaussian(&mut rng)).collect();
+        for (i, f) in [&trend, &odd].into_iter().enumerate() {
+            let y = f.filtfilt(&x).unwrap();
+            let v = first_derivative(&y, fs).unwrap();
+            let a = second_derivative(&y, fs).unwrap();
+            for (d, s) in [&y, &v, &a].into_iter().enumerate() {
+                acc[2 * i][d] += s[0] * s[0] + s[n - 1] * s[n - 1];
+                acc[2 * i + 1][d] += 2.0 * s[n / 2] * s[n / 2];
+            }
+        }
+    }
+    for (d, what) in ["value", "rate", "acceleration"].iter().enumerate() {
+        let r_trend = (acc[0][d] / acc[1][d]).sqrt();
+        let r_odd = (acc[2][d] / acc[3][d]).sqrt();
+        eprintln!("{what}: end/interior RMS error, trend {r_trend:.2}, odd {r_odd:.2}");
+        if d < 2 {
+            assert!(
+                r_trend < 0.7 * r_odd,
+                "{what}: trend {r_trend:.2} vs odd {r_odd:.2}"
+            );
+        } else {
+            assert!(r_trend < 1.0, "{what}: trend {r_trend:.2}");
+        }
     }
 }

@@ -216,7 +216,7 @@ fn vaila_session(shared: &Path) -> PathBuf {
     assert!(
         pipe.contains("markers = \"motion\"")
             && pipe.contains("segment_lengths = true")
-            && pipe.matches("cutoff_hz = 6.0").count() == 2,
+            && pipe.matches("cutoff_hz = 4.0").count() == 2,
         "pipelines/sts.toml changed: update this test's edits"
     );
     std::fs::write(dir.join("sts_vaila.toml"), pipe).unwrap();

@@ -1,0 +1,238 @@
+//! Issue 5's accuracy goals on biodyn's own synthetic sit-to-stand: `biodyn synth sts`
+//! (the shipped sample session's defaults: 75 kg, 1.75 m, seed 1, 1.5 mm marker noise)
+//! is processed by `biodyn run` with the built-in `sts` pipeline, and the joint moments
+//! are compared with the generating torques in `truth/`.
+//!
+//! * Joint torques: RMS of the 3-D moment error ≤ 2 % of the joint's peak moment for
+//!   the joints that carry the rise (hips, knees, ankles, lumbar); the neck and arm
+//!   joints (peaks of 1–9 N·m) are held to an absolute RMS bound instead.
+//! * Root residual at the noise floor: without marker noise the residual force stays
+//!   below 0.5 % of body weight (so what remains with noise is noise), and with noise it
+//!   is no larger at the trial ends than in the middle (no filter end effects), with the
+//!   peak under the OpenSim checklist's 25 N.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use biodyn::table::{Column, Table};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_biodyn"))
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("biodyn-recovery-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
+    match &t.columns[t.names.iter().position(|n| n == name).unwrap()] {
+        Column::F64(v) => v,
+        _ => panic!("{name} is not a float column"),
+    }
+}
+
+fn ints<'t>(t: &'t Table, name: &str) -> &'t [i64] {
+    match &t.columns[t.names.iter().position(|n| n == name).unwrap()] {
+        Column::I64(v) => v,
+        _ => panic!("{name} is not an integer column"),
+    }
+}
+
+fn strs<'t>(t: &'t Table, name: &str) -> &'t [String] {
+    match &t.columns[t.names.iter().position(|n| n == name).unwrap()] {
+        Column::Str(v) => v,
+        _ => panic!("{name} is not a text column"),
+    }
+}
+
+/// Generate a session (with truth) and run the pipeline on it; returns the folder.
+fn synth_and_run(tag: &str, noise_mm: f64) -> PathBuf {
+    let dir = tmpdir(tag);
+    let out = bin()
+        .args(["synth", "sts", "--noise-mm", &noise_mm.to_string(), "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = bin().arg("run").arg(&dir).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
+const TRIALS: [&str; 4] = ["slow_1", "slow_2", "fast_1", "fast_2"];
+
+/// Generating moments by joint: frame → [rx, ry, rz] (N·m, child axes).
+fn truth_moments(path: &Path) -> BTreeMap<String, Vec<[f64; 3]>> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().clone();
+    let at = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let (fi, ji, di, ti) = (at("frame"), at("joint"), at("dof"), at("tau"));
+    let mut m: BTreeMap<String, Vec<[f64; 3]>> = BTreeMap::new();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let axis = match &rec[di] {
+            "rx" => 0,
+            "ry" => 1,
+            "rz" => 2,
+            _ => continue,
+        };
+        let frame: usize = rec[fi].parse().unwrap();
+        let v = m.entry(rec[ji].to_string()).or_default();
+        if v.len() <= frame {
+            v.resize(frame + 1, [f64::NAN; 3]);
+        }
+        v[frame][axis] = rec[ti].parse().unwrap();
+    }
+    m
+}
+
+/// Moments recovered by the pipeline by joint (child axes).
+fn recovered_moments(path: &Path) -> BTreeMap<String, Vec<[f64; 3]>> {
+    let t = Table::read_parquet(path).unwrap();
+    let (frame, joint, axes) = (
+        ints(&t, "frame"),
+        strs(&t, "joint"),
+        strs(&t, "expressed_in"),
+    );
+    let (mx, my, mz) = (f64s(&t, "mx"), f64s(&t, "my"), f64s(&t, "mz"));
+    let mut m: BTreeMap<String, Vec<[f64; 3]>> = BTreeMap::new();
+    for i in 0..frame.len() {
+        if axes[i] != "child" {
+            continue;
+        }
+        let v = m.entry(joint[i].clone()).or_default();
+        let k = frame[i] as usize;
+        if v.len() <= k {
+            v.resize(k + 1, [f64::NAN; 3]);
+        }
+        v[k] = [mx[i], my[i], mz[i]];
+    }
+    m
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// Residual force magnitude per frame (N) and body weight (N).
+fn residual_force(dir: &Path, trial: &str) -> Vec<f64> {
+    let t =
+        Table::read_parquet(&dir.join("biodyn-out").join(trial).join("residuals.parquet")).unwrap();
+    f64s(&t, "f_norm").to_vec()
+}
+
+const LOAD_BEARING: [&str; 7] = [
+    "hip_l", "hip_r", "knee_l", "knee_r", "ankle_l", "ankle_r", "sacrum",
+];
+
+#[test]
+fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
+    let dir = synth_and_run("noisy", 1.5);
+    let mut lines = Vec::new();
+    let mut worst: f64 = 0.0;
+    for trial in TRIALS {
+        let truth = truth_moments(&dir.join("truth").join(format!("{trial}_truth.csv")));
+        let got = recovered_moments(
+            &dir.join("biodyn-out")
+                .join(trial)
+                .join("joint_loads.parquet"),
+        );
+        let mut line = format!("{trial}:");
+        for (joint, tau) in &truth {
+            if joint == "root" {
+                continue;
+            }
+            let m = &got[joint];
+            assert_eq!(m.len(), tau.len(), "{trial} {joint}: frames");
+            let err: Vec<f64> = m
+                .iter()
+                .zip(tau)
+                .map(|(a, b)| norm([a[0] - b[0], a[1] - b[1], a[2] - b[2]]))
+                .collect();
+            let peak = tau.iter().map(|v| norm(*v)).fold(0.0, f64::max);
+            let e = rms(&err);
+            let pct = 100.0 * e / peak;
+            line += &format!(" {joint} {pct:.2} % ({e:.2} of {peak:.0} N·m)");
+            if LOAD_BEARING.contains(&joint.as_str()) {
+                worst = worst.max(pct);
+                assert!(
+                    pct <= 2.0,
+                    "{trial} {joint}: RMS error {pct:.2} % of peak {peak:.1} N·m"
+                );
+            } else {
+                assert!(
+                    e <= 0.35,
+                    "{trial} {joint}: RMS error {e:.3} N·m (peak {peak:.1} N·m)"
+                );
+            }
+        }
+        lines.push(line);
+    }
+    eprintln!(
+        "torque recovery (RMS of the 3-D moment error, % of peak): worst load-bearing {worst:.2} %\n{}",
+        lines.join("\n")
+    );
+    // Root residual with noise: no end effects, peak within the checklist. The end
+    // windows hold few independent samples at 4 Hz, so the ratio is pooled over the
+    // trials (SciPy's odd extension gives 1.3–2.0 per trial, 1.55 pooled).
+    let (mut sum_end, mut sum_mid) = (0.0, 0.0);
+    for trial in TRIALS {
+        let f = residual_force(&dir, trial);
+        let n = f.len();
+        let k = 30; // 0.3 s at 100 Hz
+        let ends: Vec<f64> = f[..k].iter().chain(&f[n - k..]).copied().collect();
+        let (r_end, r_mid) = (rms(&ends), rms(&f[k..n - k]));
+        let peak = f.iter().copied().fold(0.0, f64::max);
+        eprintln!(
+            "{trial}: residual force RMS {:.1} N (ends {r_end:.1}, middle {r_mid:.1}), peak {peak:.1} N",
+            rms(&f)
+        );
+        assert!(
+            r_end <= 1.5 * r_mid,
+            "{trial}: ends {r_end:.1} N vs middle {r_mid:.1} N"
+        );
+        assert!(peak <= 25.0, "{trial}: peak residual force {peak:.1} N");
+        sum_end += r_end * r_end;
+        sum_mid += r_mid * r_mid;
+    }
+    let pooled = (sum_end / sum_mid).sqrt();
+    eprintln!("residual force, ends / middle RMS pooled over the trials: {pooled:.2}");
+    assert!(pooled <= 1.2, "pooled ends/middle {pooled:.2}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn synthetic_sts_root_residual_without_noise_is_below_half_a_percent_of_body_weight() {
+    // What the pipeline itself adds (filtering a seat load that fades out, the
+    // low-pass of the motion, IK): with noise-free markers the root residual is the
+    // systematic part, and it must be small against the ~1 % BW that 1.5 mm of marker
+    // noise leaves — then the noisy residual is at the noise floor.
+    let dir = synth_and_run("clean", 0.0);
+    let bw = 75.0 * 9.80665;
+    for trial in TRIALS {
+        let f = residual_force(&dir, trial);
+        let peak = f.iter().copied().fold(0.0, f64::max);
+        eprintln!(
+            "{trial}: noise-free residual force RMS {:.2} N, peak {peak:.2} N ({:.2} % BW)",
+            rms(&f),
+            100.0 * peak / bw
+        );
+        assert!(peak <= 0.005 * bw, "{trial}: peak {peak:.2} N");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
