@@ -15,7 +15,7 @@ use super::TrialId;
 use crate::kinematics::{IkStatus, IkTrajectory};
 use crate::model::{JointKind, Model, quat_from_slice, quat_rotation};
 use crate::spatial::{EulerSequence, so3};
-use crate::table::{Column, Table};
+use crate::table::{Column, Dict, Table};
 
 /// Names of the tangent coordinates of a joint.
 pub fn dof_names(kind: &JointKind) -> &'static [&'static str] {
@@ -74,9 +74,9 @@ fn joint_view(
 
 pub(crate) fn id_columns(t: &mut Table, id: &TrialId, frames: &[i64], times: &[f64]) {
     let n = frames.len();
-    t.push("subject", Column::Str(vec![id.subject.clone(); n]))
-        .push("trial", Column::Str(vec![id.trial.clone(); n]))
-        .push("condition", Column::Str(vec![id.condition.clone(); n]))
+    t.push("subject", Column::Dict(Dict::repeat(&id.subject, n)))
+        .push("trial", Column::Dict(Dict::repeat(&id.trial, n)))
+        .push("condition", Column::Dict(Dict::repeat(&id.condition, n)))
         .push("frame", Column::I64(frames.to_vec()))
         .push("time_s", Column::F64(times.to_vec()));
 }
@@ -105,17 +105,23 @@ pub fn kinematics_table(
     ) = (
         vec![],
         vec![],
+        Dict::default(),
+        Dict::default(),
         vec![],
         vec![],
         vec![],
+        Dict::default(),
         vec![],
-        vec![],
-        vec![],
-        vec![],
-        vec![],
+        Dict::default(),
     );
     let (mut coords, mut euler) = (Vec::new(), Vec::new());
     for (k, q) in traj.q.iter().enumerate() {
+        let status_name = match traj.reports[k].status {
+            IkStatus::Converged => "converged",
+            IkStatus::IterationLimit => "iterationlimit",
+            IkStatus::LargeError => "largeerror",
+            IkStatus::TooFewMarkers => "toofewmarkers",
+        };
         let ok = matches!(
             traj.reports[k].status,
             IkStatus::Converged | IkStatus::IterationLimit
@@ -126,34 +132,32 @@ pub fn kinematics_table(
             for (d, name) in dof_names(&j.kind).iter().enumerate() {
                 frames.push(k as i64);
                 times.push(time[k]);
-                joints.push(j.name.clone());
-                dofs.push(name.to_string());
+                joints.push(&j.name);
+                dofs.push(name);
                 let nanif = |x: f64| if ok { x } else { f64::NAN };
                 qs.push(nanif(coords[d]));
                 qds.push(v[k][j.idx_v + d]);
                 qdds.push(a[k][j.idx_v + d]);
                 let rotational = euler[d].is_finite();
                 seqs.push(match j.kind {
-                    JointKind::Free | JointKind::Spherical if rotational => {
-                        j.euler.name().to_string()
-                    }
-                    _ => String::new(),
+                    JointKind::Free | JointKind::Spherical if rotational => j.euler.name(),
+                    _ => "",
                 });
                 eul.push(nanif(euler[d]));
-                status.push(format!("{:?}", traj.reports[k].status).to_lowercase());
+                status.push(status_name);
             }
         }
     }
     let mut t = Table::new("kinematics");
     id_columns(&mut t, id, &frames, &times);
-    t.push("joint", Column::Str(joints))
-        .push("dof", Column::Str(dofs))
+    t.push("joint", Column::Dict(joints))
+        .push("dof", Column::Dict(dofs))
         .push("q", Column::F64(qs))
         .push("qd", Column::F64(qds))
         .push("qdd", Column::F64(qdds))
-        .push("euler_seq", Column::Str(seqs))
+        .push("euler_seq", Column::Dict(seqs))
         .push("euler_deg", Column::F64(eul))
-        .push("ik_status", Column::Str(status));
+        .push("ik_status", Column::Dict(status));
     t
 }
 
@@ -167,18 +171,25 @@ pub fn marker_fit_table(
 ) -> Table {
     let m = traj.n_markers;
     let n = traj.reports.len();
-    let (mut frames, mut times, mut names, mut bodies) = (vec![], vec![], vec![], vec![]);
+    let (mut frames, mut times) = (vec![], vec![]);
+    let (mut names, mut bodies) = (Dict::with_capacity(n * m), Dict::with_capacity(n * m));
     let (mut dx, mut dy, mut dz, mut err) = (vec![], vec![], vec![], vec![]);
+    let body_of: Vec<&str> = marker_names
+        .iter()
+        .map(|name| {
+            let f = model
+                .frame_index(name)
+                .expect("IK markers are model frames");
+            model.bodies()[model.frames()[f].body].name.as_str()
+        })
+        .collect();
     for k in 0..n {
         for (i, name) in marker_names.iter().enumerate() {
             let e: Vector3<f64> = traj.residuals[k * m + i];
             frames.push(k as i64);
             times.push(time[k]);
-            names.push(name.clone());
-            let f = model
-                .frame_index(name)
-                .expect("IK markers are model frames");
-            bodies.push(model.bodies()[model.frames()[f].body].name.clone());
+            names.push(name);
+            bodies.push(body_of[i]);
             dx.push(e.x);
             dy.push(e.y);
             dz.push(e.z);
@@ -187,8 +198,8 @@ pub fn marker_fit_table(
     }
     let mut t = Table::new("marker_fit");
     id_columns(&mut t, id, &frames, &times);
-    t.push("marker", Column::Str(names))
-        .push("body", Column::Str(bodies))
+    t.push("marker", Column::Dict(names))
+        .push("body", Column::Dict(bodies))
         .push("dx", Column::F64(dx))
         .push("dy", Column::F64(dy))
         .push("dz", Column::F64(dz))

@@ -5,7 +5,7 @@ use super::TrialId;
 use super::dynamics::TrialDynamics;
 use super::ik::id_columns;
 use crate::model::Model;
-use crate::table::{Column, Table};
+use crate::table::{Column, Dict, Table};
 
 /// `joint_loads`: one row per frame × joint × axes (`lab`, `parent`, `child`), the
 /// parent-on-child wrench about the joint centre (N, N·m). The root joint's rows are
@@ -15,9 +15,9 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
     let rows = d.n_frames * nb * 3;
     let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
     let (mut joints, mut bodies, mut axes) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
     );
     let mut c: [Vec<f64>; 6] = Default::default();
     for k in 0..d.n_frames {
@@ -30,9 +30,9 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
                 let (f, n) = w[k * nb + i];
                 frames.push(k as i64);
                 times.push(time[k]);
-                joints.push(b.joint.name.clone());
-                bodies.push(b.name.clone());
-                axes.push(name.to_string());
+                joints.push(&b.joint.name);
+                bodies.push(&b.name);
+                axes.push(name);
                 for a in 0..3 {
                     c[a].push(f[a]);
                     c[3 + a].push(n[a]);
@@ -42,9 +42,9 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
     }
     let mut t = Table::new("joint_loads");
     id_columns(&mut t, id, &frames, &times);
-    t.push("joint", Column::Str(joints))
-        .push("child", Column::Str(bodies))
-        .push("expressed_in", Column::Str(axes));
+    t.push("joint", Column::Dict(joints))
+        .push("child", Column::Dict(bodies))
+        .push("expressed_in", Column::Dict(axes));
     for (name, col) in ["fx", "fy", "fz", "mx", "my", "mz"].iter().zip(c) {
         t.push(name, Column::F64(col));
     }
@@ -55,12 +55,12 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
 /// acceleration (lab, m, m/s, m/s²).
 pub fn com_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -> Table {
     let nb = model.nbodies();
-    let (mut frames, mut times, mut names) = (vec![], vec![], vec![]);
+    let (mut frames, mut times, mut names) = (vec![], vec![], Dict::default());
     let mut c: [Vec<f64>; 9] = Default::default();
     let mut push = |k: usize, name: &str, x: &[nalgebra::Vector3<f64>; 3]| {
         frames.push(k as i64);
         times.push(time[k]);
-        names.push(name.to_string());
+        names.push(name);
         for (j, v) in x.iter().enumerate() {
             for a in 0..3 {
                 c[3 * j + a].push(v[a]);
@@ -75,7 +75,7 @@ pub fn com_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -
     }
     let mut t = Table::new("com");
     id_columns(&mut t, id, &frames, &times);
-    t.push("body", Column::Str(names));
+    t.push("body", Column::Dict(names));
     for (name, col) in ["x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
         .iter()
         .zip(c)
@@ -98,7 +98,7 @@ pub fn cop_table(
     time: &[f64],
 ) -> Table {
     let n = d.n_frames;
-    let (mut frames, mut times, mut names) = (vec![], vec![], vec![]);
+    let (mut frames, mut times, mut names) = (vec![], vec![], Dict::default());
     let mut c: [Vec<f64>; 7] = Default::default();
     let nan = f64::NAN;
     for k in 0..n {
@@ -106,7 +106,7 @@ pub fn cop_table(
             |name: &str, p: nalgebra::Vector3<f64>, fz: f64, raw: f64, free: f64, bos: f64| {
                 frames.push(k as i64);
                 times.push(time[k]);
-                names.push(name.to_string());
+                names.push(name);
                 for (j, v) in [p.x, p.y, p.z, fz, raw, free, bos].into_iter().enumerate() {
                     c[j].push(v);
                 }
@@ -123,7 +123,7 @@ pub fn cop_table(
     }
     let mut t = Table::new("cop");
     id_columns(&mut t, id, &frames, &times);
-    t.push("plate", Column::Str(names));
+    t.push("plate", Column::Dict(names));
     for (name, col) in ["x", "y", "z", "fz", "fz_raw", "free_moment", "bos_distance"]
         .iter()
         .zip(c)

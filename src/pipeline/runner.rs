@@ -481,8 +481,8 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
         std::fs::remove_dir_all(&partial).map_err(|e| io(&partial, e))?;
     }
     std::fs::create_dir_all(&partial).map_err(|e| io(&partial, e))?;
-    // Tables are independent: write them from two threads (CSV formatting and Parquet
-    // encoding are CPU-bound).
+    // Tables and OpenSim files are independent: write them from two threads (CSV and
+    // `.mot` formatting and Parquet encoding are CPU-bound).
     let next = AtomicUsize::new(0);
     let first_error: Mutex<Option<PipelineError>> = Mutex::new(None);
     std::thread::scope(|s| {
@@ -491,7 +491,27 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     let Some(table) = r.tables.get(i / 2) else {
-                        break;
+                        let Some(f) = r.opensim.get(i - 2 * r.tables.len()) else {
+                            break;
+                        };
+                        let res = write_in_folder(&partial.join(&f.name), |file, p| {
+                            crate::table::write_mot_to(
+                                file,
+                                p,
+                                &f.title,
+                                &r.time,
+                                &f.labels,
+                                &f.rows,
+                                f.in_degrees,
+                            )
+                        });
+                        if let Err(e) = res {
+                            first_error
+                                .lock()
+                                .expect("no poisoned lock")
+                                .get_or_insert(e.into());
+                        }
+                        continue;
                     };
                     let res = if i % 2 == 0 {
                         write_in_folder(&partial.join(format!("{}.csv", table.name)), |f, p| {
@@ -515,16 +535,6 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
     if let Some(e) = first_error.into_inner().expect("no poisoned lock") {
         let _ = std::fs::remove_dir_all(&partial);
         return Err(e);
-    }
-    for f in &r.opensim {
-        crate::table::write_mot(
-            &partial.join(&f.name),
-            &f.title,
-            &r.time,
-            &f.labels,
-            &f.rows,
-            f.in_degrees,
-        )?;
     }
     let summary = partial.join("summary.json");
     std::fs::write(

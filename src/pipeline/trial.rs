@@ -316,14 +316,29 @@ pub fn process_trial(
     let id = &inp.id;
     let traj = &solved.trajectory;
     let plate_names: Vec<String> = plates.iter().map(|p| p.name.clone()).collect();
-    let tables = vec![
-        kinematics_table(model, id, traj, &v, &a, &time),
-        marker_fit_table(model, id, traj, &targets.names, &time),
-        joint_loads_table(model, id, &dynamics, &time),
-        com_table(model, id, &dynamics, &time),
-        cop_table(id, &plate_names, &raw_fz, &dynamics, &time),
-        residuals_table(id, &dynamics, &time),
-    ];
+    // Two halves of similar size built side by side (the runner then writes them from
+    // two threads as well).
+    let tables = std::thread::scope(|s| {
+        let motion = s.spawn(|| {
+            [
+                kinematics_table(model, id, traj, &v, &a, &time),
+                marker_fit_table(model, id, traj, &targets.names, &time),
+            ]
+        });
+        let loads = [
+            joint_loads_table(model, id, &dynamics, &time),
+            com_table(model, id, &dynamics, &time),
+            cop_table(id, &plate_names, &raw_fz, &dynamics, &time),
+            residuals_table(id, &dynamics, &time),
+        ];
+        let mut all: Vec<Table> = motion
+            .join()
+            .expect("table building does not panic")
+            .into_iter()
+            .collect();
+        all.extend(loads);
+        all
+    });
     let (ik_labels, ik_rows) = mot_columns(model, traj);
     let (sto_labels, sto_rows) = loads_sto_columns(model, &dynamics);
     let opensim = vec![

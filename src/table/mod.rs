@@ -61,6 +61,71 @@ pub enum Column {
     I64(Vec<i64>),
     /// Text.
     Str(Vec<String>),
+    /// Text with few distinct values (identifiers, joint, DOF and marker names), each
+    /// stored once: written exactly like [`Column::Str`] (files do not tell them apart;
+    /// [`Table::read_parquet`] returns `Str`).
+    Dict(Dict),
+}
+
+/// Dictionary-encoded text: `levels[codes[row]]` is the value of a row.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Dict {
+    /// Distinct values, in order of first appearance.
+    pub levels: Vec<String>,
+    /// One index into `levels` per row.
+    pub codes: Vec<u32>,
+}
+
+impl Dict {
+    /// Empty, with room for `rows` rows.
+    pub fn with_capacity(rows: usize) -> Self {
+        Dict {
+            levels: Vec::new(),
+            codes: Vec::with_capacity(rows),
+        }
+    }
+
+    /// `value` repeated for `rows` rows.
+    pub fn repeat(value: &str, rows: usize) -> Self {
+        Dict {
+            levels: vec![value.to_string()],
+            codes: vec![0; rows],
+        }
+    }
+
+    /// Append a row. Values are found by a linear search starting with the previous
+    /// row's (tidy tables repeat values in runs and have few distinct ones).
+    pub fn push(&mut self, value: &str) {
+        if let Some(&last) = self.codes.last()
+            && self.levels[last as usize] == value
+        {
+            self.codes.push(last);
+            return;
+        }
+        let code = match self.levels.iter().position(|l| l == value) {
+            Some(i) => i,
+            None => {
+                self.levels.push(value.to_string());
+                self.levels.len() - 1
+            }
+        };
+        self.codes.push(code as u32);
+    }
+
+    /// Value of row `r`.
+    pub fn get(&self, r: usize) -> &str {
+        &self.levels[self.codes[r] as usize]
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.codes.len()
+    }
+
+    /// True when there is no row.
+    pub fn is_empty(&self) -> bool {
+        self.codes.is_empty()
+    }
 }
 
 impl Column {
@@ -69,6 +134,30 @@ impl Column {
             Column::F64(v) => v.len(),
             Column::I64(v) => v.len(),
             Column::Str(v) => v.len(),
+            Column::Dict(d) => d.len(),
+        }
+    }
+
+    /// Text of row `r` (`None` for a numeric column).
+    pub fn text(&self, r: usize) -> Option<&str> {
+        match self {
+            Column::Str(v) => Some(&v[r]),
+            Column::Dict(d) => Some(d.get(r)),
+            _ => None,
+        }
+    }
+
+    /// All rows as text (`None` for a numeric column).
+    pub fn texts(&self) -> Option<Vec<&str>> {
+        match self {
+            Column::Str(v) => Some(v.iter().map(String::as_str).collect()),
+            Column::Dict(d) => Some(
+                d.codes
+                    .iter()
+                    .map(|&c| d.levels[c as usize].as_str())
+                    .collect(),
+            ),
+            _ => None,
         }
     }
 }
@@ -170,6 +259,23 @@ impl Table {
             out.push(b'\n');
             let mut fbuf = ryu::Buffer::new();
             let mut ibuf = itoa::Buffer::new();
+            // Dictionary levels are CSV-encoded once.
+            let encoded: Vec<Vec<Vec<u8>>> = self
+                .columns
+                .iter()
+                .map(|c| match c {
+                    Column::Dict(d) => d
+                        .levels
+                        .iter()
+                        .map(|l| {
+                            let mut e = Vec::new();
+                            push_text(&mut e, l);
+                            e
+                        })
+                        .collect(),
+                    _ => Vec::new(),
+                })
+                .collect();
             for r in 0..self.n_rows() {
                 for (i, c) in self.columns.iter().enumerate() {
                     if i > 0 {
@@ -182,6 +288,7 @@ impl Table {
                         Column::F64(_) => {}
                         Column::I64(v) => out.extend_from_slice(ibuf.format(v[r]).as_bytes()),
                         Column::Str(v) => push_text(&mut out, &v[r]),
+                        Column::Dict(d) => out.extend_from_slice(&encoded[i][d.codes[r] as usize]),
                     }
                 }
                 out.push(b'\n');
@@ -308,6 +415,14 @@ impl Table {
                 Column::F64(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
                 Column::I64(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
                 Column::Str(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
+                Column::Dict(d) => {
+                    let rows: Vec<&str> = d
+                        .codes
+                        .iter()
+                        .map(|&c| d.levels[c as usize].as_str())
+                        .collect();
+                    PlColumn::new(name.as_str().into(), rows)
+                }
             })
             .collect();
         DataFrame::new(self.n_rows(), cols)
@@ -342,8 +457,9 @@ pub fn atomic_write(
     }
 }
 
-/// Write an OpenSim `.mot` (storage) file: a time column and one column per label.
-/// `rows[k][c]` is column `c` at time `time[k]`; NaN written as `nan`.
+/// Write an OpenSim `.mot` (storage) file: a time column (6 decimals) and one column
+/// per label (shortest round-trip form). `rows[k][c]` is column `c` at time `time[k]`;
+/// NaN written as `nan`.
 pub fn write_mot(
     path: &Path,
     name: &str,
@@ -353,29 +469,58 @@ pub fn write_mot(
     in_degrees: bool,
 ) -> Result<(), TableError> {
     atomic_write(path, |f| {
-        let io = |source| TableError::Io {
-            path: path.display().to_string(),
-            source,
-        };
-        let mut s = String::new();
-        s.push_str(&format!(
-            "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees={}\nendheader\ntime",
-            time.len(),
-            labels.len() + 1,
-            if in_degrees { "yes" } else { "no" }
-        ));
-        for l in labels {
+        write_mot_to(f, path, name, time, labels, rows, in_degrees)
+    })
+}
+
+/// [`write_mot`] into an open file (no temporary file, no sync: for outputs inside a
+/// folder that is itself renamed into place when complete). `path` names it in errors.
+pub fn write_mot_to(
+    f: &mut std::fs::File,
+    path: &Path,
+    name: &str,
+    time: &[f64],
+    labels: &[String],
+    rows: &[Vec<f64>],
+    in_degrees: bool,
+) -> Result<(), TableError> {
+    use std::fmt::Write as _;
+    let io = |source| TableError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let width = rows.first().map_or(0, Vec::len) + 1;
+    let mut s = String::with_capacity(64 + time.len() * width * 14);
+    // Writing into a String cannot fail.
+    let _ = write!(
+        s,
+        "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees={}\nendheader\ntime",
+        time.len(),
+        labels.len() + 1,
+        if in_degrees { "yes" } else { "no" }
+    );
+    for l in labels {
+        s.push('\t');
+        s.push_str(l);
+    }
+    s.push('\n');
+    // Shortest round-trip values (ryu): exact, and 3× faster than fixed precision.
+    let mut fbuf = ryu::Buffer::new();
+    for (k, t) in time.iter().enumerate() {
+        let _ = write!(s, "{t:.6}");
+        for v in &rows[k] {
             s.push('\t');
-            s.push_str(l);
+            s.push_str(if v.is_finite() {
+                fbuf.format_finite(*v)
+            } else if v.is_nan() {
+                "nan"
+            } else if *v > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            });
         }
         s.push('\n');
-        for (k, t) in time.iter().enumerate() {
-            s.push_str(&format!("{t:.6}"));
-            for v in &rows[k] {
-                s.push_str(&format!("\t{v:.8}"));
-            }
-            s.push('\n');
-        }
-        f.write_all(s.as_bytes()).map_err(io)
-    })
+    }
+    f.write_all(s.as_bytes()).map_err(io)
 }

@@ -43,11 +43,10 @@ fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
     }
 }
 
-fn strs<'t>(t: &'t Table, name: &str) -> &'t [String] {
-    match col(t, name) {
-        Column::Str(v) => v,
-        _ => panic!("{name} is not a text column"),
-    }
+fn strs<'t>(t: &'t Table, name: &str) -> Vec<&'t str> {
+    col(t, name)
+        .texts()
+        .unwrap_or_else(|| panic!("{name} is not a text column"))
 }
 
 /// Smooth STS-like motion: configuration at time t (s) over a 2 s trial.

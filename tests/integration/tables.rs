@@ -1,7 +1,7 @@
 //! Tidy-table writers: CSV and Parquet carry the same schema and values, writes are atomic,
 //! malformed tables are rejected before any file is created.
 
-use biodyn::table::{Column, Table, TableError, atomic_write};
+use biodyn::table::{Column, Dict, Table, TableError, atomic_write};
 use std::path::{Path, PathBuf};
 
 /// A fresh, empty scratch folder for one test.
@@ -66,7 +66,9 @@ fn assert_same(a: &Table, b: &Table) {
                 }
             }
             (Column::I64(x), Column::I64(y)) => assert_eq!(x, y, "column {name}"),
-            (Column::Str(x), Column::Str(y)) => assert_eq!(x, y, "column {name}"),
+            (Column::Str(_) | Column::Dict(_), Column::Str(_) | Column::Dict(_)) => {
+                assert_eq!(x.texts(), y.texts(), "column {name}")
+            }
             _ => panic!("column {name}: kinds differ: {x:?} vs {y:?}"),
         }
     }
@@ -83,7 +85,7 @@ fn read_csv_like(path: &Path, like: &Table) -> Table {
         .map(|c| match c {
             Column::F64(_) => Column::F64(vec![]),
             Column::I64(_) => Column::I64(vec![]),
-            Column::Str(_) => Column::Str(vec![]),
+            Column::Str(_) | Column::Dict(_) => Column::Str(vec![]),
         })
         .collect();
     for rec in r.records() {
@@ -95,6 +97,7 @@ fn read_csv_like(path: &Path, like: &Table) -> Table {
                 Column::F64(v) => v.push(field.parse().unwrap()),
                 Column::I64(v) => v.push(field.parse().unwrap()),
                 Column::Str(v) => v.push(field.to_string()),
+                Column::Dict(_) => unreachable!("read back as Str"),
             }
         }
     }
@@ -289,5 +292,39 @@ fn reading_a_bad_parquet_file_names_it() {
     std::fs::write(&junk, b"subject,trial\nS01,walk\n").unwrap();
     let e = Table::read_parquet(&junk).unwrap_err();
     assert!(e.to_string().contains("junk.parquet"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dictionary_text_columns_write_the_same_files_as_plain_text() {
+    // `Column::Dict` is an in-memory encoding only: the same values as `Column::Str`
+    // give byte-identical CSV and the same Parquet contents (read back as Str).
+    let dir = scratch("dict");
+    let plain = sample();
+    let mut dict = sample();
+    for c in dict.columns.iter_mut() {
+        if let Column::Str(v) = c {
+            let mut d = Dict::default();
+            for s in v.iter() {
+                d.push(s);
+            }
+            *c = Column::Dict(d);
+        }
+    }
+    // Runs and repeats: one level per distinct value.
+    let subject = &dict.columns[0];
+    assert!(matches!(subject, Column::Dict(d) if d.levels.len() == 1 && d.len() == 5));
+    for (t, tag) in [(&plain, "plain"), (&dict, "dict")] {
+        t.write_csv(&dir.join(format!("{tag}.csv"))).unwrap();
+        t.write_parquet(&dir.join(format!("{tag}.parquet")))
+            .unwrap();
+    }
+    assert_eq!(
+        std::fs::read(dir.join("plain.csv")).unwrap(),
+        std::fs::read(dir.join("dict.csv")).unwrap()
+    );
+    let back = Table::read_parquet(&dir.join("dict.parquet")).unwrap();
+    assert_same(&plain, &back);
+    assert_same(&dict, &back);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -62,11 +62,10 @@ fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
     }
 }
 
-fn strs<'t>(t: &'t Table, name: &str) -> &'t [String] {
-    match col(t, name) {
-        Column::Str(v) => v,
-        _ => panic!("{name} is not a text column"),
-    }
+fn strs<'t>(t: &'t Table, name: &str) -> Vec<&'t str> {
+    col(t, name)
+        .texts()
+        .unwrap_or_else(|| panic!("{name} is not a text column"))
 }
 
 fn i64s<'t>(t: &'t Table, name: &str) -> &'t [i64] {
