@@ -102,18 +102,22 @@ pub fn kinematics_table(
         mut seqs,
         mut eul,
         mut status,
-    ) = (
-        vec![],
-        vec![],
-        Dict::default(),
-        Dict::default(),
-        vec![],
-        vec![],
-        vec![],
-        Dict::default(),
-        vec![],
-        Dict::default(),
-    );
+    ) = {
+        // One row per frame and tangent DOF: sized once, no regrowth.
+        let rows = traj.q.len() * model.nv();
+        (
+            Vec::with_capacity(rows),
+            Vec::with_capacity(rows),
+            Dict::with_capacity(rows),
+            Dict::with_capacity(rows),
+            Vec::with_capacity(rows),
+            Vec::with_capacity(rows),
+            Vec::with_capacity(rows),
+            Dict::with_capacity(rows),
+            Vec::with_capacity(rows),
+            Dict::with_capacity(rows),
+        )
+    };
     let (mut coords, mut euler) = (Vec::new(), Vec::new());
     for (k, q) in traj.q.iter().enumerate() {
         let status_name = match traj.reports[k].status {
@@ -171,9 +175,15 @@ pub fn marker_fit_table(
 ) -> Table {
     let m = traj.n_markers;
     let n = traj.reports.len();
-    let (mut frames, mut times) = (vec![], vec![]);
-    let (mut names, mut bodies) = (Dict::with_capacity(n * m), Dict::with_capacity(n * m));
-    let (mut dx, mut dy, mut dz, mut err) = (vec![], vec![], vec![], vec![]);
+    let rows = n * m;
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut names, mut bodies) = (Dict::with_capacity(rows), Dict::with_capacity(rows));
+    let (mut dx, mut dy, mut dz, mut err) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
     let body_of: Vec<&str> = marker_names
         .iter()
         .map(|name| {

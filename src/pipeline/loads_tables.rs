@@ -19,7 +19,7 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
         Dict::with_capacity(rows),
         Dict::with_capacity(rows),
     );
-    let mut c: [Vec<f64>; 6] = Default::default();
+    let mut c: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(rows));
     for k in 0..d.n_frames {
         for (i, b) in model.bodies().iter().enumerate() {
             for (name, w) in [
@@ -55,8 +55,13 @@ pub fn joint_loads_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &
 /// acceleration (lab, m, m/s, m/s²).
 pub fn com_table(model: &Model, id: &TrialId, d: &TrialDynamics, time: &[f64]) -> Table {
     let nb = model.nbodies();
-    let (mut frames, mut times, mut names) = (vec![], vec![], Dict::default());
-    let mut c: [Vec<f64>; 9] = Default::default();
+    let rows = d.n_frames * (nb + 1);
+    let (mut frames, mut times, mut names) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Dict::with_capacity(rows),
+    );
+    let mut c: [Vec<f64>; 9] = std::array::from_fn(|_| Vec::with_capacity(rows));
     let mut push = |k: usize, name: &str, x: &[nalgebra::Vector3<f64>; 3]| {
         frames.push(k as i64);
         times.push(time[k]);

@@ -30,7 +30,7 @@ pub fn esc(s: &str) -> String {
 /// A number as the CSV writer writes it (shortest round trip; empty for NaN).
 pub fn exact(v: f64) -> String {
     if v.is_finite() {
-        ryu::Buffer::new().format_finite(v).to_string()
+        zmij::Buffer::new().format_finite(v).to_string()
     } else {
         String::new()
     }

@@ -230,7 +230,7 @@ impl Table {
     /// Write as CSV (header row, NaN as empty field), atomically.
     ///
     /// RFC 4180: text fields are quoted only when they hold a comma, a quote or a
-    /// line break (quotes doubled); floats in their shortest round-trip form (ryu).
+    /// line break (quotes doubled); floats in their shortest round-trip form (zmij, the Schubfach-based successor of ryu).
     /// Rows are formatted into a reused buffer, so nothing is allocated per field.
     pub fn write_csv(&self, path: &Path) -> Result<(), TableError> {
         atomic_write(path, |file| self.write_csv_to(file, path))
@@ -257,7 +257,7 @@ impl Table {
                 push_text(&mut out, name);
             }
             out.push(b'\n');
-            let mut fbuf = ryu::Buffer::new();
+            let mut fbuf = zmij::Buffer::new();
             let mut ibuf = itoa::Buffer::new();
             // Dictionary levels are CSV-encoded once.
             let encoded: Vec<Vec<Vec<u8>>> = self
@@ -504,8 +504,8 @@ pub fn write_mot_to(
         s.push_str(l);
     }
     s.push('\n');
-    // Shortest round-trip values (ryu): exact, and 3× faster than fixed precision.
-    let mut fbuf = ryu::Buffer::new();
+    // Shortest round-trip values (zmij): exact, and several times faster than fixed precision.
+    let mut fbuf = zmij::Buffer::new();
     for (k, t) in time.iter().enumerate() {
         let _ = write!(s, "{t:.6}");
         for v in &rows[k] {
