@@ -394,6 +394,23 @@ impl Table {
                         .map(str::to_string)
                         .collect(),
                 ),
+                // Dictionary text (written from `Column::Dict`) comes back as text.
+                DataType::Enum(..) | DataType::Categorical(..) => {
+                    if c.null_count() > 0 {
+                        return Err(unsupported(format!(
+                            "column '{name}' has {} null values",
+                            c.null_count()
+                        )));
+                    }
+                    let s = c.cast(&DataType::String).map_err(read_err)?;
+                    Column::Str(
+                        s.str()
+                            .map_err(read_err)?
+                            .no_null_iter()
+                            .map(str::to_string)
+                            .collect(),
+                    )
+                }
                 other => {
                     return Err(unsupported(format!(
                         "column '{name}' has type {other}; tables hold Float64, Int64 and String"
@@ -412,21 +429,56 @@ impl Table {
             .iter()
             .zip(&self.columns)
             .map(|(name, c)| match c {
-                Column::F64(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
-                Column::I64(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
-                Column::Str(v) => PlColumn::new(name.as_str().into(), v.as_slice()),
-                Column::Dict(d) => {
-                    let rows: Vec<&str> = d
-                        .codes
-                        .iter()
-                        .map(|&c| d.levels[c as usize].as_str())
-                        .collect();
-                    PlColumn::new(name.as_str().into(), rows)
-                }
+                Column::F64(v) => Ok(PlColumn::new(name.as_str().into(), v.as_slice())),
+                Column::I64(v) => Ok(PlColumn::new(name.as_str().into(), v.as_slice())),
+                Column::Str(v) => Ok(PlColumn::new(name.as_str().into(), v.as_slice())),
+                Column::Dict(d) => dict_to_polars(name, d),
             })
-            .collect();
+            .collect::<polars::prelude::PolarsResult<Vec<_>>>()?;
         DataFrame::new(self.n_rows(), cols)
     }
+}
+
+/// A dictionary column as a Polars `Enum` over its levels: the codes become the
+/// Parquet dictionary indices directly (no per-row hashing of strings), and readers
+/// see an ordinary dictionary-encoded string column.
+fn dict_to_polars(
+    name: &str,
+    d: &Dict,
+) -> polars::prelude::PolarsResult<polars::prelude::Column> {
+    use polars::prelude::{
+        CategoricalChunked, CategoricalPhysical, Categorical8Type, Categorical16Type,
+        Categorical32Type, ChunkedArray, DataType, FrozenCategories, IntoColumn, IntoSeries,
+    };
+    let fcats = FrozenCategories::new(d.levels.iter().map(String::as_str))?;
+    let physical = fcats.physical();
+    let dtype = DataType::from_frozen_categories(fcats);
+    let name = name.into();
+    // `FrozenCategories` numbers the nth level n, so the codes carry over unchanged.
+    let series = match physical {
+        CategoricalPhysical::U8 => {
+            let codes: Vec<u8> = d.codes.iter().map(|&c| c as u8).collect();
+            CategoricalChunked::<Categorical8Type>::from_cats_and_dtype(
+                ChunkedArray::from_vec(name, codes),
+                dtype,
+            )
+            .into_series()
+        }
+        CategoricalPhysical::U16 => {
+            let codes: Vec<u16> = d.codes.iter().map(|&c| c as u16).collect();
+            CategoricalChunked::<Categorical16Type>::from_cats_and_dtype(
+                ChunkedArray::from_vec(name, codes),
+                dtype,
+            )
+            .into_series()
+        }
+        CategoricalPhysical::U32 => CategoricalChunked::<Categorical32Type>::from_cats_and_dtype(
+            ChunkedArray::from_vec(name, d.codes.clone()),
+            dtype,
+        )
+        .into_series(),
+    };
+    Ok(series.into_column())
 }
 
 /// Write `path` through `path.partial` and rename it into place when complete.
