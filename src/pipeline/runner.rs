@@ -576,6 +576,11 @@ fn write_provenance(
 ) -> Result<(), PipelineError> {
     let mut inputs = Vec::new();
     let mut files: Vec<&Path> = vec![plan.session.file.as_path()];
+    // A model file (not a built-in name) is an input like the recordings.
+    let model_file = PathBuf::from(plan.session.model_spec());
+    if model_file.is_file() {
+        files.push(&model_file);
+    }
     files.extend(plan.static_trial.as_deref());
     for t in &plan.trials {
         files.push(&t.file);

@@ -442,13 +442,10 @@ impl Table {
 /// A dictionary column as a Polars `Enum` over its levels: the codes become the
 /// Parquet dictionary indices directly (no per-row hashing of strings), and readers
 /// see an ordinary dictionary-encoded string column.
-fn dict_to_polars(
-    name: &str,
-    d: &Dict,
-) -> polars::prelude::PolarsResult<polars::prelude::Column> {
+fn dict_to_polars(name: &str, d: &Dict) -> polars::prelude::PolarsResult<polars::prelude::Column> {
     use polars::prelude::{
-        CategoricalChunked, CategoricalPhysical, Categorical8Type, Categorical16Type,
-        Categorical32Type, ChunkedArray, DataType, FrozenCategories, IntoColumn, IntoSeries,
+        Categorical8Type, Categorical16Type, Categorical32Type, CategoricalChunked,
+        CategoricalPhysical, ChunkedArray, DataType, FrozenCategories, IntoColumn, IntoSeries,
     };
     let fcats = FrozenCategories::new(d.levels.iter().map(String::as_str))?;
     let physical = fcats.physical();

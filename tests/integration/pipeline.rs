@@ -351,6 +351,45 @@ fn a_corrupt_trial_fails_alone_and_leaves_no_output_that_looks_complete() {
     assert_eq!(trials[1]["error"]["stage"], "ingest");
     assert_eq!(prov["inputs"].as_array().unwrap().len(), 3);
     assert!(prov["pipeline"]["sha256"].as_str().unwrap().len() == 64);
+    // A model file is an input too: with `[model] name = "sts13.toml"` its SHA-256
+    // is recorded with the recordings'.
+    let toml_model = bin()
+        .args(["model", "export", "sts13", "--format", "toml", "--out"])
+        .arg(dir.join("sts13.toml"))
+        .output()
+        .unwrap();
+    assert!(
+        toml_model.status.success(),
+        "{}",
+        String::from_utf8_lossy(&toml_model.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("session.toml")).unwrap();
+    std::fs::write(
+        dir.join("session.toml"),
+        text.replace("name = \"sts13\"", "name = \"sts13.toml\""),
+    )
+    .unwrap();
+    let out_m = dir.join("out_model");
+    let o3 = bin()
+        .arg("run")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out_m)
+        .output()
+        .unwrap();
+    assert_eq!(o3.status.code(), Some(2));
+    let prov: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_m.join("provenance.json")).unwrap())
+            .unwrap();
+    let inputs = prov["inputs"].as_array().unwrap();
+    assert_eq!(inputs.len(), 4, "{inputs:?}");
+    assert!(
+        inputs
+            .iter()
+            .any(|i| i["file"].as_str().unwrap().ends_with("sts13.toml")
+                && i["sha256"].as_str().unwrap().len() == 64),
+        "{inputs:?}"
+    );
     // Inputs untouched; a second run replaces the outputs.
     assert_eq!(std::fs::read(dir.join("good.c3d")).unwrap(), good);
     let o2 = bin()
