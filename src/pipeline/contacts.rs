@@ -12,7 +12,7 @@
 //! `Contact`) over the plate's surface while it is loaded, and refuses ties.
 
 use super::config::EndPaddingSetting;
-use super::filter::lowpass;
+use super::filter::{Signal, lowpass};
 use nalgebra::{DVector, Matrix3, Vector3};
 
 use super::error::{PipelineError, Stage};
@@ -216,7 +216,7 @@ pub fn filter_plates(
     if cutoff_hz <= 0.0 || n <= 3 * 9 {
         return Ok(());
     }
-    let f = lowpass(cutoff_hz, rate_hz, padding)
+    let f = lowpass(cutoff_hz, rate_hz, padding, Signal::Load)
         .map_err(|e| PipelineError::trial(file, Stage::Contacts, format!("plate filter: {e}")))?;
     let mut ws = FilterWorkspace::with_capacity(&f, n);
     let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);

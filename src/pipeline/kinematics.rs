@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::config::EndPaddingSetting;
-use super::filter::lowpass;
+use super::filter::{Signal, lowpass};
 use nalgebra::{DVector, Vector3};
 
 use super::error::{PipelineError, Stage};
@@ -249,7 +249,7 @@ pub fn filter_coordinates(
     if cutoff_hz <= 0.0 || n <= 3 * 9 {
         return Ok(0);
     }
-    let f = lowpass(cutoff_hz, rate_hz, padding).map_err(|e| {
+    let f = lowpass(cutoff_hz, rate_hz, padding, Signal::Motion).map_err(|e| {
         PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
     })?;
     // Quaternion sign continuity (q and −q are the same rotation).

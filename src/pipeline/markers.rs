@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use super::config::EndPaddingSetting;
-use super::filter::lowpass;
+use super::filter::{Signal, lowpass};
 use nalgebra::{Matrix3, Vector3};
 
 use super::error::{PipelineError, Stage};
@@ -187,7 +187,7 @@ pub fn filter_targets(
             dropped_samples: 0,
         });
     }
-    let f = lowpass(cutoff_hz, t.rate_hz, padding)
+    let f = lowpass(cutoff_hz, t.rate_hz, padding, Signal::Motion)
         .map_err(|e| PipelineError::trial(file, Stage::Ik, format!("marker filter: {e}")))?;
     let m = t.n_markers();
     let mut ws = FilterWorkspace::with_capacity(&f, n);

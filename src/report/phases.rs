@@ -316,6 +316,22 @@ fn direction(t: &TrialData, k: usize) -> Option<[f64; 3]> {
     (n > 0.0 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
 }
 
+/// Running median over 5 frames (3 at the ends, NaN ignored).
+fn running_median5(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(2), (k + 3).min(n));
+            let mut w: Vec<f64> = x[a..b].iter().copied().filter(|v| v.is_finite()).collect();
+            if w.is_empty() {
+                return f64::NAN;
+            }
+            w.sort_by(f64::total_cmp);
+            w[w.len() / 2]
+        })
+        .collect()
+}
+
 /// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` and `g` (m/s²)
 /// for the seat-load estimate.
 pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhases {
@@ -428,9 +444,12 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     // Seat load.
     let (seat_source, seat_load) = match seat {
         Some(i) => (
-            // Unfiltered: the low-pass would round the unloading over ± 1/cut-off.
+            // Unfiltered (the low-pass would round the unloading over ± 1/cut-off), but
+            // through a 5-frame running median: a single noisy frame (or a hand on
+            // the seat) must not break the unloaded run, and a median keeps the
+            // timing of a ramp.
             SeatSource::Plate(t.plates[i].number, t.plates[i].name.clone()),
-            t.plates[i].fz_raw.clone(),
+            running_median5(&t.plates[i].fz_raw),
         ),
         None if !floor.is_empty() => {
             let w_stand = stand_run.and_then(|(a, b)| {
@@ -902,6 +921,24 @@ mod tests {
             }
             assert_eq!(p.seat_source, SeatSource::Plate(2, "FP2".into()));
         }
+    }
+
+    #[test]
+    fn a_single_noisy_seat_frame_after_seat_off_does_not_hide_it() {
+        // The raw seat force is used for seat-off; one frame of 60 N (a touch of
+        // the hand) 3 frames after the seat unloads must not break the unloaded run.
+        let (mut t, [_, so, _]) = synthetic(2.7);
+        let k = ((so * 100.0).round() as usize) + 3;
+        let seat = t
+            .plates
+            .iter()
+            .position(|p| p.body.as_deref() == Some("pelvis"))
+            .unwrap();
+        t.plates[seat].fz_raw[k] = 60.0;
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let d = (p.seat_off.as_ref().expect("seat-off found").time_s - so) * 100.0;
+        eprintln!("seat-off with a 60 N spike: {d:+.2} frames");
+        assert!(d.abs() <= 2.0, "{d:+.2} frames; {:?}", p.notes);
     }
 
     #[test]

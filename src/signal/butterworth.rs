@@ -118,9 +118,10 @@ pub enum EndPadding {
     /// Reflection about a local least-squares trend: a polynomial `P` of `degree`
     /// (0–2) fitted to the `window` samples at each end, the extension
     /// `P(−k) + (P(k) − x[k])` (the trend continued, the residuals point-reflected)
-    /// over `len` samples (at least `padlen`, at most the run length − 1). The pivot's
-    /// noise falls with √window and, with `degree = 2`, the local acceleration
-    /// carries on through the end instead of being reflected to zero.
+    /// for `k ≤ window`, then the tangent line of `P` at `−window`, over `len` samples
+    /// (at least `padlen`, at most the run length − 1). The pivot's noise falls with
+    /// √window and, with `degree = 2`, the local acceleration carries on through the
+    /// end instead of being reflected to zero.
     Trend {
         /// Degree of the local trend (0 constant, 1 line, 2 parabola).
         degree: usize,
@@ -384,9 +385,9 @@ impl Butterworth {
         r * r + i * i
     }
 
-    /// Zero-phase filter of one all-finite signal, exactly SciPy's
-    /// `sosfiltfilt(sos, x)` (odd extension of `padlen` samples at both ends, initial
-    /// conditions from `sosfilt_zi`). `x.len()` must exceed [`Self::padlen`]; NaN input
+    /// Zero-phase filter of one all-finite signal: with [`EndPadding::Odd`] (the
+    /// default) exactly SciPy's `sosfiltfilt(sos, x)` (odd extension of `padlen`
+    /// samples at both ends, initial conditions from `sosfilt_zi`). `x.len()` must exceed [`Self::padlen`]; NaN input
     /// is an error here (use [`Self::filtfilt_gaps_into`] for signals with gaps).
     pub fn filtfilt_into(
         &self,
@@ -517,9 +518,9 @@ impl Butterworth {
                 // Trend at the start in k = distance from x[0]; at the end from x[n−1].
                 let head = Trend::fit(x[..w].iter().copied(), degree);
                 let tail = Trend::fit(x[n - w..].iter().rev().copied(), degree);
-                ext.extend((1..=p).rev().map(|k| head.reflect(k, x[k])));
+                ext.extend((1..=p).rev().map(|k| head.reflect(k, x[k], w)));
                 ext.extend_from_slice(x);
-                ext.extend((1..=p).map(|k| tail.reflect(k, x[n - 1 - k])));
+                ext.extend((1..=p).map(|k| tail.reflect(k, x[n - 1 - k], w)));
             }
         }
 
@@ -567,12 +568,14 @@ impl Trend {
     fn fit(y: impl Iterator<Item = f64> + Clone, degree: usize) -> Trend {
         let n = y.clone().count();
         let d = degree.min(n.saturating_sub(1)).min(2);
-        // Normal equations on k centred at its mean (well conditioned for long windows).
+        // Normal equations in u = (k − kc)/s, centred and scaled to [−1, 1], so they stay
+        // well conditioned for long windows.
         let kc = (n as f64 - 1.0) / 2.0;
+        let s = kc.max(1.0);
         let mut ata = nalgebra::Matrix3::<f64>::zeros();
         let mut atb = nalgebra::Vector3::<f64>::zeros();
         for (i, v) in y.enumerate() {
-            let u = i as f64 - kc;
+            let u = (i as f64 - kc) / s;
             let basis = [1.0, u, u * u];
             for r in 0..=d {
                 atb[r] += basis[r] * v;
@@ -584,8 +587,10 @@ impl Trend {
         for r in d + 1..3 {
             ata[(r, r)] = 1.0;
         }
-        let b = ata.lu().solve(&atb).unwrap_or_default();
-        // Back to powers of k: u = k − kc.
+        let mut b = ata.lu().solve(&atb).unwrap_or_default();
+        // Back to powers of k: u = (k − kc)/s.
+        b[1] /= s;
+        b[2] /= s * s;
         Trend([
             b[0] - b[1] * kc + b[2] * kc * kc,
             b[1] - 2.0 * b[2] * kc,
@@ -598,10 +603,18 @@ impl Trend {
     }
 
     /// Extension sample at distance `k` beyond the end, from the data sample at `k`
-    /// inside: the trend continued plus the residual reflected.
-    fn reflect(&self, k: usize, x_k: f64) -> f64 {
-        let k = k as f64;
-        self.at(-k) + self.at(k) - x_k
+    /// inside: within the fitted `window`, the trend continued plus the residual
+    /// reflected; further out the tangent line of the trend at `−window`, without
+    /// residuals (the data there were not fitted, and a parabola extrapolated far
+    /// grows quadratically).
+    fn reflect(&self, k: usize, x_k: f64, window: usize) -> f64 {
+        if k <= window {
+            let k = k as f64;
+            return self.at(-k) + self.at(k) - x_k;
+        }
+        let w = window as f64;
+        let slope = self.0[1] - 2.0 * self.0[2] * w; // dP/dk at k = −w
+        self.at(-w) - slope * (k as f64 - w)
     }
 }
 

@@ -215,6 +215,22 @@ impl Table {
         }
         let n = self.n_rows();
         for (name, c) in self.names.iter().zip(&self.columns) {
+            if let Column::Dict(d) = c {
+                if let Some(r) = d.codes.iter().position(|&c| c as usize >= d.levels.len()) {
+                    return Err(schema(format!(
+                        "column '{name}' row {r}: code {} but {} levels",
+                        d.codes[r],
+                        d.levels.len()
+                    )));
+                }
+                for (i, l) in d.levels.iter().enumerate() {
+                    if d.levels[..i].contains(l) {
+                        return Err(schema(format!(
+                            "column '{name}': level '{l}' appears twice"
+                        )));
+                    }
+                }
+            }
             if c.len() != n {
                 return Err(TableError::Ragged {
                     table: self.name.clone(),
@@ -439,43 +455,38 @@ impl Table {
     }
 }
 
-/// A dictionary column as a Polars `Enum` over its levels: the codes become the
-/// Parquet dictionary indices directly (no per-row hashing of strings), and readers
-/// see an ordinary dictionary-encoded string column.
+/// A dictionary column as a Polars `Categorical` of the global categories: the codes
+/// become the Parquet dictionary indices directly (no per-row hashing of strings).
+/// Global categories (not a per-table `Enum`) keep the files of different trials
+/// compatible: Polars concatenates or globs them without a cast, pandas reads a
+/// `category` column, pyarrow a `dictionary<string>`.
 fn dict_to_polars(name: &str, d: &Dict) -> polars::prelude::PolarsResult<polars::prelude::Column> {
     use polars::prelude::{
-        Categorical8Type, Categorical16Type, Categorical32Type, CategoricalChunked,
-        CategoricalPhysical, ChunkedArray, DataType, FrozenCategories, IntoColumn, IntoSeries,
+        Categorical32Type, CategoricalChunked, CategoricalPhysical, Categories, ChunkedArray,
+        Column as PlColumn, DataType, IntoColumn, IntoSeries,
     };
-    let fcats = FrozenCategories::new(d.levels.iter().map(String::as_str))?;
-    let physical = fcats.physical();
-    let dtype = DataType::from_frozen_categories(fcats);
-    let name = name.into();
-    // `FrozenCategories` numbers the nth level n, so the codes carry over unchanged.
-    let series = match physical {
-        CategoricalPhysical::U8 => {
-            let codes: Vec<u8> = d.codes.iter().map(|&c| c as u8).collect();
-            CategoricalChunked::<Categorical8Type>::from_cats_and_dtype(
-                ChunkedArray::from_vec(name, codes),
-                dtype,
-            )
-            .into_series()
-        }
-        CategoricalPhysical::U16 => {
-            let codes: Vec<u16> = d.codes.iter().map(|&c| c as u16).collect();
-            CategoricalChunked::<Categorical16Type>::from_cats_and_dtype(
-                ChunkedArray::from_vec(name, codes),
-                dtype,
-            )
-            .into_series()
-        }
-        CategoricalPhysical::U32 => CategoricalChunked::<Categorical32Type>::from_cats_and_dtype(
-            ChunkedArray::from_vec(name, d.codes.clone()),
+    let cats = Categories::global();
+    if cats.physical() != CategoricalPhysical::U32 {
+        // Not expected with Polars 0.55; plain text is always correct.
+        let rows: Vec<&str> = (0..d.len()).map(|r| d.get(r)).collect();
+        return Ok(PlColumn::new(name.into(), rows));
+    }
+    let mapping = cats.mapping();
+    let ids: Vec<u32> = d
+        .levels
+        .iter()
+        .map(|l| mapping.insert_cat(l))
+        .collect::<polars::prelude::PolarsResult<_>>()?;
+    let codes: Vec<u32> = d.codes.iter().map(|&c| ids[c as usize]).collect();
+    let dtype = DataType::from_categories(cats);
+    Ok(
+        CategoricalChunked::<Categorical32Type>::from_cats_and_dtype(
+            ChunkedArray::from_vec(name.into(), codes),
             dtype,
         )
-        .into_series(),
-    };
-    Ok(series.into_column())
+        .into_series()
+        .into_column(),
+    )
 }
 
 /// Write `path` through `path.partial` and rename it into place when complete.

@@ -88,6 +88,11 @@ fn pipeline_without_calibration() -> PipelineConfig {
         .find(|(n, _)| *n == "sts")
         .unwrap()
         .1;
+    assert_eq!(
+        text.matches("cutoff_hz = 4.0").count(),
+        2,
+        "pipelines/sts.toml changed: update this test's edits"
+    );
     let text = text
         .replace("markers = \"static\"", "markers = \"none\"")
         .replace("cutoff_hz = 4.0", "cutoff_hz = 0");

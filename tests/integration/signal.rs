@@ -815,15 +815,25 @@ fn own_filtfilt_equals_sci_rs_sosfiltfilt() {
     }
 }
 
+/// The pipeline's motion low-pass with the trend extension (parabola over one cut-off
+/// period, extended to two).
 fn trend_filter(fs: f64, fc: f64) -> Butterworth {
-    let period = (fs / fc).round() as usize;
-    Butterworth::new(ButterworthSpec::lowpass(2, fc).zero_phase_3db(), fs)
-        .unwrap()
-        .with_padding(EndPadding::Trend {
+    let f = biodyn::pipeline::filter::lowpass(
+        fc,
+        fs,
+        biodyn::pipeline::config::EndPaddingSetting::Trend,
+        biodyn::pipeline::filter::Signal::Motion,
+    )
+    .unwrap();
+    assert_eq!(
+        f.padding(),
+        EndPadding::Trend {
             degree: 2,
-            window: period,
-            len: 2 * period,
-        })
+            window: (fs / fc).round() as usize,
+            len: 2 * (fs / fc).round() as usize
+        }
+    );
+    f
 }
 
 #[test]
@@ -913,6 +923,43 @@ fn trend_padding_keeps_end_noise_near_the_interior_level() {
             );
         } else {
             assert!(r_trend < 1.0, "{what}: trend {r_trend:.2}");
+        }
+    }
+}
+
+#[test]
+fn trend_padding_of_loads_does_not_overshoot_a_step_near_the_end() {
+    // A heel strike (0 → 700 N) 5–8 frames before the end of a recording, with the
+    // load filter's trend extension (a straight line, continued by its tangent): the
+    // result stays within 15 % of the step (a parabola fitted across the step and
+    // extrapolated over two periods reached 15–18 kN in the extension and 885 N at
+    // the end). The shipped pipelines still use the odd extension for loads, which
+    // keeps such a step within 3 %: plate noise is too small for its pivot to matter.
+    for fc in [4.0, 6.0] {
+        let f = biodyn::pipeline::filter::lowpass(
+            fc,
+            100.0,
+            biodyn::pipeline::config::EndPaddingSetting::Trend,
+            biodyn::pipeline::filter::Signal::Load,
+        )
+        .unwrap();
+        for before in 5..=8 {
+            let n = 200;
+            let x: Vec<f64> = (0..n)
+                .map(|k| if k >= n - before { 700.0 } else { 0.0 })
+                .collect();
+            let y = f.filtfilt(&x).unwrap();
+            let peak = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let trough = y.iter().copied().fold(f64::INFINITY, f64::min);
+            eprintln!(
+                "step {before} frames before the end, {fc} Hz: end {:.1} N, range {trough:.1} … {peak:.1} N",
+                y[n - 1]
+            );
+            assert!(
+                peak.is_finite() && peak < 1.15 * 700.0,
+                "{fc} Hz, {before}: peak {peak}"
+            );
+            assert!(trough > -0.15 * 700.0, "{fc} Hz, {before}: trough {trough}");
         }
     }
 }

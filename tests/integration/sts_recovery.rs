@@ -133,7 +133,12 @@ fn rms(v: &[f64]) -> f64 {
 fn residual_force(dir: &Path, trial: &str) -> Vec<f64> {
     let t =
         Table::read_parquet(&dir.join("biodyn-out").join(trial).join("residuals.parquet")).unwrap();
-    f64s(&t, "f_norm").to_vec()
+    let f = f64s(&t, "f_norm").to_vec();
+    assert!(
+        !f.is_empty() && f.iter().all(|x| x.is_finite()),
+        "{trial}: residuals must be finite on every frame"
+    );
+    f
 }
 
 const LOAD_BEARING: [&str; 7] = [
@@ -153,6 +158,12 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
                 .join("joint_loads.parquet"),
         );
         let mut line = format!("{trial}:");
+        for joint in LOAD_BEARING {
+            assert!(
+                truth.contains_key(joint) && got.contains_key(joint),
+                "{trial}: no {joint}"
+            );
+        }
         for (joint, tau) in &truth {
             if joint == "root" {
                 continue;
@@ -166,6 +177,10 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
                 .collect();
             let peak = tau.iter().map(|v| norm(*v)).fold(0.0, f64::max);
             let e = rms(&err);
+            assert!(
+                e.is_finite() && peak > 0.0,
+                "{trial} {joint}: RMS {e}, peak {peak}"
+            );
             let pct = 100.0 * e / peak;
             line += &format!(" {joint} {pct:.2} % ({e:.2} of {peak:.0} N·m)");
             if LOAD_BEARING.contains(&joint.as_str()) {

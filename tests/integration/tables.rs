@@ -328,3 +328,51 @@ fn dictionary_text_columns_write_the_same_files_as_plain_text() {
     assert_same(&dict, &back);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn dictionary_columns_with_many_levels_empty_tables_and_bad_codes() {
+    let dir = scratch("dict-edge");
+    // 300 distinct values, repeated out of order: round trip through CSV and Parquet.
+    let mut d = Dict::default();
+    let values: Vec<String> = (0..900).map(|i| format!("m{}", (i * 7) % 300)).collect();
+    for v in &values {
+        d.push(v);
+    }
+    assert_eq!(d.levels.len(), 300);
+    let mut t = Table::new("many");
+    t.push("marker", Column::Dict(d))
+        .push("x", Column::F64((0..900).map(|i| i as f64).collect()));
+    t.write_parquet(&dir.join("many.parquet")).unwrap();
+    t.write_csv(&dir.join("many.csv")).unwrap();
+    let back = Table::read_parquet(&dir.join("many.parquet")).unwrap();
+    assert_eq!(
+        back.columns[0].texts().unwrap(),
+        values.iter().map(String::as_str).collect::<Vec<_>>()
+    );
+    assert_same(&read_csv_like(&dir.join("many.csv"), &back), &back);
+    // An empty table with a dictionary column.
+    let mut e = Table::new("empty");
+    e.push("marker", Column::Dict(Dict::default()))
+        .push("x", Column::F64(vec![]));
+    e.write_parquet(&dir.join("empty.parquet")).unwrap();
+    assert_eq!(
+        Table::read_parquet(&dir.join("empty.parquet"))
+            .unwrap()
+            .n_rows(),
+        0
+    );
+    // A code outside the levels is a schema error, not a panic or a silent null.
+    let mut bad = Table::new("bad");
+    bad.push(
+        "marker",
+        Column::Dict(Dict {
+            levels: vec!["a".into()],
+            codes: vec![0, 1],
+        }),
+    );
+    let err = bad.write_csv(&dir.join("bad.csv")).unwrap_err().to_string();
+    assert!(err.contains("code 1") && err.contains("1 levels"), "{err}");
+    assert!(bad.write_parquet(&dir.join("bad.parquet")).is_err());
+    assert!(!dir.join("bad.csv").exists() && !dir.join("bad.parquet").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

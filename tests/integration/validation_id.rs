@@ -474,12 +474,12 @@ fn opensim_session(shared: &Path, run: &OpenSimRun) -> PathBuf {
                 &format!("markers = \"{}\"", run.calibration),
             );
         if run.filtering == Filtering::OpenSim {
-            pipe = pipe
-                .replace("filter = \"markers\"", "filter = \"coordinates\"")
-                .replace(
-                    "motion and loads in the same band.\ncutoff_hz = 6.0",
-                    "motion and loads in the same band.\ncutoff_hz = 0.0",
-                );
+            pipe = pipe.replace("filter = \"markers\"", "filter = \"coordinates\"");
+            // The GRF unfiltered: the cut-off of the [forces] section.
+            if let Some(f) = pipe.find("[forces]") {
+                let tail = pipe[f..].replacen("cutoff_hz = 6.0", "cutoff_hz = 0.0", 1);
+                pipe = format!("{}{tail}", &pipe[..f]);
+            }
             assert!(
                 pipe.contains("filter = \"coordinates\"") && pipe.contains("cutoff_hz = 0.0"),
                 "pipelines/gait.toml changed: update this test's edits"
