@@ -536,6 +536,13 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
         let _ = std::fs::remove_dir_all(&partial);
         return Err(e);
     }
+    // The calibrated model, in biodyn's model format (`biodyn model show FILE`).
+    let model_file = partial.join("model.toml");
+    std::fs::write(
+        &model_file,
+        crate::model::file::ModelFile::from_model(&r.model).to_toml(),
+    )
+    .map_err(|e| io(&model_file, e))?;
     let summary = partial.join("summary.json");
     std::fs::write(
         &summary,

@@ -94,6 +94,9 @@ pub struct TrialResult {
     pub notes: Vec<String>,
     /// Wall time per stage.
     pub times: StageTimes,
+    /// The model the trial was solved with (after calibration: segment lengths and
+    /// marker layout), written as `model.toml` beside the tables.
+    pub model: Model,
 }
 
 /// Process one recording (already read) through every stage.
@@ -389,6 +392,7 @@ pub fn process_trial(
         failed_frames: failed,
         notes,
         times,
+        model: calibrated.model.clone(),
     })
 }
 

@@ -197,6 +197,22 @@ fn stages_reproduce_exact_inverse_dynamics() {
     )
     .unwrap();
     assert!(r.failed_frames.is_empty());
+    // The solved-with model (written as model.toml) rebuilds to the same frames.
+    let text = biodyn::model::file::ModelFile::from_model(&r.model).to_toml();
+    let rebuilt = biodyn::model::file::ModelFile::parse(&text, "model.toml")
+        .unwrap()
+        .build("model.toml")
+        .unwrap();
+    assert_eq!(rebuilt.nbodies(), r.model.nbodies());
+    let q = pose(&r.model, 0.7);
+    let (mut d1, mut d2) = (Data::new(&r.model), Data::new(&rebuilt));
+    forward_kinematics(&r.model, &mut d1, &q);
+    forward_kinematics(&rebuilt, &mut d2, &q);
+    for f in 0..r.model.frames().len() {
+        let e = (frame_position_world(&r.model, &d1, f) - frame_position_world(&rebuilt, &d2, f))
+            .norm();
+        assert!(e < 1e-9, "frame {}: {e:e} m", r.model.frames()[f].name);
+    }
     let table = |name: &str| r.tables.iter().find(|t| t.name == name).unwrap();
     // Root residual at the finite-difference floor (ends excluded: one-sided stencils).
     let res = table("residuals");
@@ -342,6 +358,7 @@ fn a_corrupt_trial_fails_alone_and_leaves_no_output_that_looks_complete() {
         "summary.json",
         "good_ik.mot",
         "good_loads.sto",
+        "model.toml",
     ] {
         assert!(out.join("good").join(f).is_file(), "{f}");
     }
