@@ -125,11 +125,7 @@ pub fn run(args: IdArgs) -> Result<()> {
             }
             plates_from_grf(&sets, &grf.time, n, t0, fs, &rot)
         };
-        raw_fz = plates
-            .iter()
-            .map(|p| p.force.iter().map(|f| f.z).collect())
-            .collect();
-        zero_unloaded(&mut plates, args.cop_threshold);
+        raw_fz = zero_unloaded(&mut plates, args.cop_threshold);
         filter_plates(
             &mut plates,
             args.cutoff,

@@ -184,19 +184,22 @@ pub fn plates_from_grf(
 }
 
 /// Zero the wrench of every frame whose vertical force is below `threshold_n` (raw,
-/// before filtering; see the module notes). Returns the number of plate frames zeroed.
-pub fn zero_unloaded(plates: &mut [PlateSeries], threshold_n: f64) -> usize {
-    let mut zeroed = 0;
-    for p in plates.iter_mut() {
-        for (f, m) in p.force.iter_mut().zip(p.moment_origin.iter_mut()) {
-            if f.z < threshold_n {
-                *f = Vector3::zeros();
-                *m = Vector3::zeros();
-                zeroed += 1;
+/// before filtering; see the module notes). Returns each plate's raw vertical force
+/// per frame (N), as it was before the zeroing, for the `cop` table's `fz_raw`.
+pub fn zero_unloaded(plates: &mut [PlateSeries], threshold_n: f64) -> Vec<Vec<f64>> {
+    plates
+        .iter_mut()
+        .map(|p| {
+            let raw: Vec<f64> = p.force.iter().map(|f| f.z).collect();
+            for (f, m) in p.force.iter_mut().zip(p.moment_origin.iter_mut()) {
+                if f.z < threshold_n {
+                    *f = Vector3::zeros();
+                    *m = Vector3::zeros();
+                }
             }
-        }
-    }
-    zeroed
+            raw
+        })
+        .collect()
 }
 
 /// Zero-phase low-pass of every force and moment component (2nd order, −3 dB at

@@ -485,6 +485,14 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
     // `.mot` formatting and Parquet encoding are CPU-bound).
     let next = AtomicUsize::new(0);
     let first_error: Mutex<Option<PipelineError>> = Mutex::new(None);
+    let record = |res: Result<(), crate::table::TableError>| {
+        if let Err(e) = res {
+            first_error
+                .lock()
+                .expect("no poisoned lock")
+                .get_or_insert(e.into());
+        }
+    };
     std::thread::scope(|s| {
         for _ in 0..2 {
             s.spawn(|| {
@@ -494,7 +502,7 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
                         let Some(f) = r.opensim.get(i - 2 * r.tables.len()) else {
                             break;
                         };
-                        let res = write_in_folder(&partial.join(&f.name), |file, p| {
+                        record(write_in_folder(&partial.join(&f.name), |file, p| {
                             crate::table::write_mot_to(
                                 file,
                                 p,
@@ -504,16 +512,10 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
                                 &f.rows,
                                 f.in_degrees,
                             )
-                        });
-                        if let Err(e) = res {
-                            first_error
-                                .lock()
-                                .expect("no poisoned lock")
-                                .get_or_insert(e.into());
-                        }
+                        }));
                         continue;
                     };
-                    let res = if i % 2 == 0 {
+                    record(if i % 2 == 0 {
                         write_in_folder(&partial.join(format!("{}.csv", table.name)), |f, p| {
                             table.write_csv_to(f, p)
                         })
@@ -521,13 +523,7 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
                         write_in_folder(&partial.join(format!("{}.parquet", table.name)), |f, p| {
                             table.write_parquet_to(f, p)
                         })
-                    };
-                    if let Err(e) = res {
-                        first_error
-                            .lock()
-                            .expect("no poisoned lock")
-                            .get_or_insert(e.into());
-                    }
+                    });
                 }
             });
         }

@@ -233,11 +233,7 @@ pub fn process_trial(
                     ));
                 }
             }
-            raw_fz = plates
-                .iter()
-                .map(|p| p.force.iter().map(|f| f.z).collect())
-                .collect();
-            zero_unloaded(&mut plates, cfg.forces.cop_threshold_n);
+            raw_fz = zero_unloaded(&mut plates, cfg.forces.cop_threshold_n);
             filter_plates(&mut plates, force_cutoff, fs, cfg.forces.end_padding, file)?;
             let thr = cfg.forces.cop_threshold_n;
             let mut asg = Vec::with_capacity(plates.len());
@@ -392,7 +388,7 @@ pub fn process_trial(
         failed_frames: failed,
         notes,
         times,
-        model: calibrated.model.clone(),
+        model: calibrated.model,
     })
 }
 

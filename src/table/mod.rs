@@ -138,15 +138,6 @@ impl Column {
         }
     }
 
-    /// Text of row `r` (`None` for a numeric column).
-    pub fn text(&self, r: usize) -> Option<&str> {
-        match self {
-            Column::Str(v) => Some(&v[r]),
-            Column::Dict(d) => Some(d.get(r)),
-            _ => None,
-        }
-    }
-
     /// All rows as text (`None` for a numeric column).
     pub fn texts(&self) -> Option<Vec<&str>> {
         match self {

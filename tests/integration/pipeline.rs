@@ -636,3 +636,41 @@ fn plate_cop_and_free_moment_from_a_known_point_load() {
         "below the threshold: undefined, not 0"
     );
 }
+
+#[test]
+fn unloaded_plate_frames_are_zeroed_before_filtering_and_the_raw_force_is_kept() {
+    use biodyn::pipeline::contacts::{PlateSeries, zero_unloaded};
+    // A seat unloading linearly from 100 N to 0 over 11 frames, with a moment.
+    let force: Vec<Vector3<f64>> = (0..11)
+        .map(|k| Vector3::new(1.0, -2.0, 100.0 - 10.0 * k as f64))
+        .collect();
+    let moment: Vec<Vector3<f64>> = force
+        .iter()
+        .map(|f| Vector3::new(0.4, 0.1, 0.0) * f.z)
+        .collect();
+    let mut plates = vec![PlateSeries {
+        name: "FP1".into(),
+        force: force.clone(),
+        moment_origin: moment.clone(),
+        corners: None,
+        surface_z: 0.45,
+    }];
+    let raw = zero_unloaded(&mut plates, 20.0);
+    assert_eq!(raw, vec![force.iter().map(|f| f.z).collect::<Vec<_>>()]);
+    for k in 0..11 {
+        let p = &plates[0];
+        if force[k].z < 20.0 {
+            assert_eq!(
+                (p.force[k], p.moment_origin[k]),
+                (Vector3::zeros(), Vector3::zeros()),
+                "frame {k}"
+            );
+        } else {
+            assert_eq!(
+                (p.force[k], p.moment_origin[k]),
+                (force[k], moment[k]),
+                "frame {k}"
+            );
+        }
+    }
+}

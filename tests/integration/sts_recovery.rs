@@ -225,6 +225,42 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
         sum_end += r_end * r_end;
         sum_mid += r_mid * r_mid;
     }
+    // The cop table's raw seat force is the generator's seat load: seated ≈ 86–90 % of
+    // body weight (the static balance of the seated posture), 0 from seat-off (to the
+    // plates' analog noise, SD ≈ 0.16 N: < 1 N).
+    let bw = 75.0 * 9.80665;
+    for trial in TRIALS {
+        let cop =
+            Table::read_parquet(&dir.join("biodyn-out").join(trial).join("cop.parquet")).unwrap();
+        let (plate, time, raw) = (
+            strs(&cop, "plate"),
+            f64s(&cop, "time_s"),
+            f64s(&cop, "fz_raw"),
+        );
+        let c3d = biodyn::io::read_trial(dir.join(format!("{trial}.c3d"))).unwrap();
+        let seat_off = c3d
+            .events
+            .iter()
+            .find(|e| e.label == "Seat-off")
+            .unwrap()
+            .time_s;
+        let seat: Vec<(f64, f64)> = (0..plate.len())
+            .filter(|&r| plate[r] == "FP3")
+            .map(|r| (time[r], raw[r]))
+            .collect();
+        assert!(!seat.is_empty(), "{trial}: no FP3 rows");
+        let seated = seat[0].1 / bw;
+        assert!(
+            (0.85..0.91).contains(&seated),
+            "{trial}: seated seat load {seated:.3} BW"
+        );
+        for &(t, f) in seat.iter().filter(|(t, _)| *t > seat_off + 1e-9) {
+            assert!(
+                f.abs() < 1.0,
+                "{trial}: seat force {f} N at {t} s, after seat-off {seat_off} s"
+            );
+        }
+    }
     let pooled = (sum_end / sum_mid).sqrt();
     eprintln!("residual force, ends / middle RMS pooled over the trials: {pooled:.2}");
     assert!(pooled <= 1.2, "pooled ends/middle {pooled:.2}");
