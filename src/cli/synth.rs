@@ -111,10 +111,8 @@ fn run_sts(a: &StsArgs) -> Result<()> {
         a.seed
     );
     let trials = session::generate_all(&plan).context("generating the synthetic session")?;
-    if !a.no_truth {
-        std::fs::create_dir_all(&truth_dir)
-            .with_context(|| format!("cannot create {}", truth_dir.display()))?;
-    }
+    let dir = if a.no_truth { &a.out } else { &truth_dir };
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     for (p, t) in plan.iter().zip(&trials) {
         let c3d = a.out.join(format!("{}.c3d", p.name));
         let bytes = t.c3d_bytes();
@@ -311,18 +309,18 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
         sex_name(a.subject.sex),
         t0.model.total_mass()
     );
-    r += "| file | trial | seed | rise (s) | rise onset (s) | seat-off (s) | standing (s) | frames | seat load seated (%BW) | variation used |\n";
-    r += "|---|---|---|---|---|---|---|---|---|---|\n";
+    r += "| file | trial | seed | rise (s) | movement start (s) | rise onset (s) | seat-off (s) | standing (s) | movement end (s) | frames | seat load seated (%BW) | variation used |\n";
+    r += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (p, t) in plan.iter().zip(trials) {
         let (rise, ev) = match t.events {
             Some(e) => (
                 format!("{:.2}", p.spec.rise_duration_s),
-                [e.rise_onset_s, e.seat_off_s, e.standing_s].map(|x| format!("{x:.2}")),
+                e.labelled().map(|(_, x)| format!("{x:.2}")),
             ),
-            None => ("—".into(), ["—".to_string(), "—".into(), "—".into()]),
+            None => ("—".into(), std::array::from_fn(|_| "—".to_string())),
         };
         r += &format!(
-            "| `{}.c3d` | {} | {} | {rise} | {} | {} | {} | {} | {:.1} | {} |\n",
+            "| `{}.c3d` | {} | {} | {rise} | {} | {} | {} | {} | {} | {} | {:.1} | {} |\n",
             p.name,
             p.condition
                 .map(|c| c.name())
@@ -331,6 +329,8 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
             ev[0],
             ev[1],
             ev[2],
+            ev[3],
+            ev[4],
             t.n_frames(),
             100.0 * t.seat_fraction,
             if p.condition.is_some() {
@@ -355,10 +355,18 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
            (floor, 0.50 × 0.40 m), plate 3: seat (0.40 × 0.40 m, surface {:.3} m above the floor, \
            under the pelvis and thighs). Analog samples are centred on the frame times and their \
            mean over a frame is exactly that frame's wrench.\n\
-         - Events `Rise onset` (trunk flexion starts), `Seat-off` (seat force reaches zero; a frame \
-           time), `Standing` (every segment at its standing posture), context `General`.\n\
+         - Events, context `General`: `Movement start` (trunk flexion starts), `Rise onset` (the \
+           whole-body COM speed first reaches {pct} % of its peak), `Seat-off` (seat force reaches \
+           zero; a frame time), `Standing` (the COM speed falls below {pct} % of its peak and stays \
+           below), `Movement end` (every segment at its standing posture). The movement starts and \
+           ends with zero acceleration, so its first and last 0.1–0.3 s move the body by less than \
+           a millimetre; the rise is therefore timed by the COM-speed convention, on the noise-free \
+           COM (the rule `biodyn report sts` applies to the measured one, `[phases] \
+           rise_com_speed_fraction`).\n\
          - Storage: {storage}.\n\n",
-        a.noise_mm, t0.seat_height_m
+        a.noise_mm,
+        t0.seat_height_m,
+        pct = 100.0 * crate::synth::RISE_SPEED_FRACTION
     );
     r += &format!(
         "The static trial is {STATIC_DURATION_S} s of quiet standing in the standing posture of the rises, \

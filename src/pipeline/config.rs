@@ -160,6 +160,11 @@ pub struct PhaseStage {
     /// of the initial seated phase and the start of final standing.
     #[serde(default = "default_quiet_speed")]
     pub quiet_com_speed_m_s: f64,
+    /// Fraction of the peak whole-body COM speed of the rise that times it: rise
+    /// onset where the speed first reaches it, standing reached where it falls below
+    /// it for at least `min_phase_s` (dimensionless, 0–1).
+    #[serde(default = "default_rise_fraction")]
+    pub rise_com_speed_fraction: f64,
     /// Minimum duration of a detected phase (s); shorter excursions are ignored.
     #[serde(default = "default_min_phase")]
     pub min_phase_s: f64,
@@ -171,6 +176,9 @@ fn default_seat_off() -> f64 {
 fn default_quiet_speed() -> f64 {
     0.05
 }
+fn default_rise_fraction() -> f64 {
+    0.05
+}
 fn default_min_phase() -> f64 {
     0.1
 }
@@ -180,6 +188,7 @@ impl Default for PhaseStage {
         PhaseStage {
             seat_off_fz_n: default_seat_off(),
             quiet_com_speed_m_s: default_quiet_speed(),
+            rise_com_speed_fraction: default_rise_fraction(),
             min_phase_s: default_min_phase(),
         }
     }
@@ -272,6 +281,12 @@ impl PipelineConfig {
         let ph = &self.phases;
         if !(ph.seat_off_fz_n > 0.0 && ph.quiet_com_speed_m_s > 0.0 && ph.min_phase_s >= 0.0) {
             return bad("phases thresholds must be > 0 (min_phase_s ≥ 0)".into());
+        }
+        if !(ph.rise_com_speed_fraction > 0.0 && ph.rise_com_speed_fraction < 1.0) {
+            return bad(format!(
+                "phases.rise_com_speed_fraction = {}: a fraction of the peak COM speed, between 0 and 1 (exclusive)",
+                ph.rise_com_speed_fraction
+            ));
         }
         if !(self.residuals.max_force_n > 0.0 && self.residuals.max_moment_nm > 0.0) {
             return bad("residuals thresholds must be > 0".into());

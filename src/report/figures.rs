@@ -140,7 +140,7 @@ fn phase_legend() -> Vec<LegendEntry> {
 }
 
 /// 1. Phases: seat and feet loads and COM speed per trial, phases shaded.
-pub fn phases(c: &Context, vq: f64, seat_thr: f64) -> Result<Figure, String> {
+pub fn phases(c: &Context, vq: f64, rise_frac: f64, seat_thr: f64) -> Result<Figure, String> {
     let mut panels = Vec::new();
     let bw = c.body_weight_n;
     for t in c.trials {
@@ -181,6 +181,7 @@ pub fn phases(c: &Context, vq: f64, seat_thr: f64) -> Result<Figure, String> {
             ..Panel::default()
         });
         let thr: Vec<f64> = vec![vq; t.data.n_frames()];
+        let rise: Vec<f64> = vec![t.phases.rise_level_m_s; t.data.n_frames()];
         panels.push(Panel {
             title: format!("{} ({}): COM speed", t.data.name, t.data.condition),
             x_label: c.align.axis_label().into(),
@@ -191,6 +192,12 @@ pub fn phases(c: &Context, vq: f64, seat_thr: f64) -> Result<Figure, String> {
                     colour: RGBColor(120, 120, 120),
                     width: 1,
                     opacity: 0.8,
+                },
+                Line {
+                    points: c.series(t, &rise),
+                    colour: RGBColor(200, 120, 0),
+                    width: 1,
+                    opacity: 0.9,
                 },
                 Line {
                     width: 3,
@@ -215,15 +222,21 @@ pub fn phases(c: &Context, vq: f64, seat_thr: f64) -> Result<Figure, String> {
         line: true,
     });
     legend.push(LegendEntry {
-        text: format!("thresholds ({seat_thr} N, {vq} m/s)"),
+        text: format!("thresholds (seat {seat_thr} N, quiet {vq} m/s)"),
         colour: RGBColor(150, 150, 150),
+        line: true,
+    });
+    legend.push(LegendEntry {
+        text: format!("rise level ({:.0} % of peak COM speed)", 100.0 * rise_frac),
+        colour: RGBColor(200, 120, 0),
         line: true,
     });
     legend.extend(phase_legend());
     Ok(Figure {
         id: "fig-phases".into(),
         caption: format!(
-            "Phases per trial (seed 001 §2.2), shaded: seated equilibrium, transient 1 (thighs on the seat), transient 2 (no seat contact), standing equilibrium. Left: seat and feet vertical loads (% body weight, {bw:.0} N); right: whole-body COM speed. Boundaries: seat-off where the seat load falls below {seat_thr} N; onset and standing where the COM speed leaves / re-enters the quiet band (< {vq} m/s), refined by extrapolating √speed to zero."
+            "Phases per trial (seed 001 §2.2), shaded: seated equilibrium, transient 1 (thighs on the seat), transient 2 (no seat contact), standing equilibrium. Left: seat and feet vertical loads (% body weight, {bw:.0} N); right: whole-body COM speed. Boundaries: seat-off where the raw seat load falls below {seat_thr} N, refined to the unloading instant; onset and standing where the COM speed reaches and finally falls below {:.0} % of its rise peak (orange); the movement lies between stretches below the quiet band (< {vq} m/s).",
+            100.0 * rise_frac
         ),
         svg: svg::panels("fig-phases-svg", "Phases", &panels, 2, (560, 250), &legend)?,
     })

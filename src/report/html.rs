@@ -526,7 +526,12 @@ impl StsPage<'_> {
         let c = self.ctx();
         let ph = &self.plan.pipeline.config.phases;
         let mut figs = vec![
-            figures::phases(&c, ph.quiet_com_speed_m_s, ph.seat_off_fz_n)?,
+            figures::phases(
+                &c,
+                ph.quiet_com_speed_m_s,
+                ph.rise_com_speed_fraction,
+                ph.seat_off_fz_n,
+            )?,
             figures::fit(&c)?,
             figures::com_path(&c)?,
             figures::com_kinematics(&c)?,
@@ -618,8 +623,9 @@ impl StsPage<'_> {
         .collect();
         let _ = write!(
             h,
-            "<section id=\"phases\"><h2>1. Phases</h2><p>Seed 001 §2.2: initial seated equilibrium; transient 1 (rising, thighs still on the seat); transient 2 (rising without seat contact); final standing equilibrium. Thresholds from the pipeline's <code>[phases]</code>: seat-off below {} N, quiet below {} m/s, phases at least {} s.</p>{}<h3>Phase durations by condition (complete phases only)</h3>{}<h3>Per trial</h3>{}</section>",
+            "<section id=\"phases\"><h2>1. Phases</h2><p>Seed 001 §2.2: initial seated equilibrium; transient 1 (rising, thighs still on the seat); transient 2 (rising without seat contact); final standing equilibrium. Thresholds from the pipeline's <code>[phases]</code>: seat-off when the seat load falls below {} N; the rise from the COM speed reaching {} % of its peak to standing, where it falls below that again; quiet below {} m/s; phases at least {} s.</p>{}<h3>Phase durations by condition (complete phases only)</h3>{}<h3>Per trial</h3>{}</section>",
             ph.seat_off_fz_n,
+            100.0 * ph.rise_com_speed_fraction,
             ph.quiet_com_speed_m_s,
             ph.min_phase_s,
             fig("fig-phases"),

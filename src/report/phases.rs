@@ -3,30 +3,32 @@
 //! of the pipeline's `[phases]` section. Rules (`docs/methods/report.md`):
 //!
 //! * **rise anchor** — the frame of the largest upward COM velocity `v_z` (a trial may
-//!   also hold a sit-down; the rise is the movement that lifts the COM);
-//! * **standing reached** — the first run of at least `min_phase_s` after the anchor
-//!   with COM speed below `quiet_com_speed_m_s`; the boundary is refined by a hinge fit
-//!   `v = b + c (t₀ − t)₊²` of the COM velocity along the approach direction (a
-//!   movement that comes to rest with continuous acceleration); the standing phase ends
-//!   where the speed leaves the quiet band (a sit-down after the rise) or at the end of
-//!   the record;
+//!   also hold a sit-down; the rise is the movement that lifts the COM); the rise
+//!   peak is the largest COM speed of the movement around it (between the quiet runs,
+//!   speed below `quiet_com_speed_m_s` for `min_phase_s`, on either side);
+//! * **rise onset** and **standing reached** — where the COM speed reaches, and
+//!   finally falls below, `rise_com_speed_fraction` (5 %) of the rise peak: the ends
+//!   of the stretch at or above that level around the peak, dips shorter than
+//!   `min_phase_s` bridged, interpolated between frames ([`level_span`]). A movement
+//!   from and to rest with continuous acceleration has no visible first or last
+//!   instant; the relative level is the convention the synthetic generator times its
+//!   `Rise onset` and `Standing` events by;
 //! * **seat-off** — the sustained downward crossing of `seat_off_fz_n` by the seat load
 //!   nearest the anchor (loaded for `min_phase_s` before, unloaded for `min_phase_s`
 //!   after), refined to the unloading instant by a hinge fit `S = b + c (t₀ − t)₊`
-//!   (the threshold alone leads it). The seat load is the seat plate's `F_z`; with
-//!   no seat plate but loaded floor plates it is estimated from the vertical momentum
-//!   balance `S = W (1 + a_z/g) − F_feet` (W the mean feet load while standing, else
-//!   m g);
-//! * **rise onset** — the last quiet run (≥ `min_phase_s`, speed below the threshold)
-//!   before seat-off (or the anchor), refined like standing with `v = b + c (t − t₀)₊²`
-//!   (a movement that starts from rest with continuous acceleration).
+//!   (the threshold alone leads it). The seat load is the seat plate's raw `F_z`
+//!   through a 5-frame running median; with no seat plate but loaded floor plates it
+//!   is estimated from the vertical momentum balance `S = W (1 + a_z/g) − F_feet`
+//!   (W the mean feet load while standing, else m g).
 //!
-//! Phases: initial seated equilibrium `[first quiet frame, onset)`, transient 1
-//! `[onset, seat-off)`, transient 2 `[seat-off, standing)`, final standing
-//! `[standing, end of quiet run]`. A boundary outside the recording leaves the phases
-//! next to it undetected, with the reason.
+//! Phases: initial seated equilibrium `[start of the stillness before, onset)`,
+//! transient 1 `[onset, seat-off)`, transient 2 `[seat-off, standing)`, final
+//! standing `[standing, the subject moves again or the record ends]`; still means a
+//! COM speed below the larger of the quiet band and the rise level. A boundary
+//! outside the recording leaves the phases next to it undetected, with the reason.
 
 use crate::pipeline::config::PhaseStage;
+use crate::signal::level_span;
 
 use super::data::TrialData;
 
@@ -180,6 +182,9 @@ pub struct TrialPhases {
     pub feet_load: Vec<f64>,
     /// Whole-body COM speed per frame (m/s).
     pub com_speed: Vec<f64>,
+    /// COM speed level that times the rise (m/s): `rise_com_speed_fraction` of its
+    /// peak; NaN when no rise was found.
+    pub rise_level_m_s: f64,
     /// Observations for the reader.
     pub notes: Vec<String>,
 }
@@ -241,25 +246,11 @@ fn runs(n: usize, pred: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
     out
 }
 
-/// The hinge fits of onset and standing use the moving frames up to this multiple of
-/// the quiet speed.
-const HINGE_SPAN: f64 = 1.0;
-
-/// Which side of the hinge `t₀` the signal rises on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Hinge {
-    /// `y = b + c (t − t₀)₊^p`: flat before `t₀` (a movement starting).
-    After,
-    /// `y = b + c (t₀ − t)₊^p`: flat after `t₀` (a movement ending, a seat unloading).
-    Before,
-}
-
-/// Least-squares hinge fit `y ≈ b + c h(t)^p` over the samples `pts`, `h` the positive
-/// part of `t − t₀` ([`Hinge::After`]) or `t₀ − t` ([`Hinge::Before`]): `b, c` in closed
-/// form for each `t₀` of a 0.1 ms grid on `[lo, hi]`, the `t₀` with the smallest residual
-/// and `c > 0` returned. A movement from or to rest with continuous acceleration has
-/// speed `∝ h²` (`p = 2`); a load falling to zero with a finite slope `∝ h` (`p = 1`).
-fn hinge_fit(pts: &[(f64, f64)], side: Hinge, p: i32, lo: f64, hi: f64) -> Option<f64> {
+/// Least-squares hinge fit `y ≈ b + c (t₀ − t)₊` over the samples `pts` (a load
+/// falling to its unloaded level `b` with a finite slope): `b, c` in closed form for
+/// each `t₀` of a 0.1 ms grid on `[lo, hi]`, the `t₀` with the smallest residual and
+/// `c > 0` returned.
+fn unloading_fit(pts: &[(f64, f64)], lo: f64, hi: f64) -> Option<f64> {
     if pts.len() < 4 || !(hi > lo) {
         return None;
     }
@@ -269,11 +260,7 @@ fn hinge_fit(pts: &[(f64, f64)], side: Hinge, p: i32, lo: f64, hi: f64) -> Optio
         let t0 = lo + (hi - lo) * i as f64 / steps as f64;
         let (mut n, mut sh, mut shh, mut sy, mut shy) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(t, y) in pts {
-            let d = match side {
-                Hinge::After => t - t0,
-                Hinge::Before => t0 - t,
-            };
-            let h = d.max(0.0).powi(p);
+            let h = (t0 - t).max(0.0);
             n += 1.0;
             sh += h;
             shh += h * h;
@@ -289,31 +276,15 @@ fn hinge_fit(pts: &[(f64, f64)], side: Hinge, p: i32, lo: f64, hi: f64) -> Optio
         if !(c > 0.0) {
             continue;
         }
-        let mut r = 0.0;
-        for &(t, y) in pts {
-            let d = match side {
-                Hinge::After => t - t0,
-                Hinge::Before => t0 - t,
-            };
-            r += (y - b - c * d.max(0.0).powi(p)).powi(2);
-        }
+        let r: f64 = pts
+            .iter()
+            .map(|&(t, y)| (y - b - c * (t0 - t).max(0.0)).powi(2))
+            .sum();
         if best.is_none_or(|(rb, _)| r < rb) {
             best = Some((r, t0));
         }
     }
     best.map(|(_, t0)| t0)
-}
-
-/// COM velocity along a unit direction (zero-mean noise, unlike the speed).
-fn along(t: &TrialData, d: [f64; 3], k: usize) -> f64 {
-    t.com.v[0][k] * d[0] + t.com.v[1][k] * d[1] + t.com.v[2][k] * d[2]
-}
-
-/// Unit direction of the COM velocity at frame `k`.
-fn direction(t: &TrialData, k: usize) -> Option<[f64; 3]> {
-    let v = [t.com.v[0][k], t.com.v[1][k], t.com.v[2][k]];
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (n > 0.0 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
 }
 
 /// Running median over 5 frames (3 at the ends, NaN ignored).
@@ -380,64 +351,84 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         ));
         return undetected(n, speed, feet_load, notes);
     }
-    // Standing reached.
-    let stand_run = quiet_runs.iter().copied().find(|(a, _)| *a > anchor);
-    // The refined boundary stays between the threshold crossing and the slowest
-    // frame of the quiet run (a movement cannot end after it is slowest).
-    let slowest = |a: usize, b: usize| {
-        (a..=b)
-            .filter(|&k| speed[k].is_finite())
-            .min_by(|&x, &y| speed[x].total_cmp(&speed[y]))
-            .unwrap_or(a)
-    };
-    let standing = stand_run.map(|(a, b)| {
-        let thr_t = interp(a, &speed, vq);
-        // Hinge fit of the velocity along the approach direction, from the last moving
-        // frame over the quiet run (≤ 0.5 s); kept before the run's slowest frame.
-        let latest = time[slowest(a, b)].min(time[a] + 0.5);
-        let end = (a..=b).take_while(|&k| time[k] <= time[a] + 0.5).last().unwrap_or(a);
-        let mut from = a - 1;
-        while from > 0 && speed[from - 1].is_finite() && speed[from - 1] < HINGE_SPAN * vq {
-            from -= 1;
-        }
-        let fit = direction(t, a - 1).and_then(|d| {
-            let pts: Vec<(f64, f64)> = (from..=end)
-                .map(|k| (time[k], along(t, d, k)))
-                .filter(|q| q.1.is_finite())
-                .collect();
-            hinge_fit(&pts, Hinge::Before, 2, time[a - 1], latest)
-        });
-        match fit {
-            Some(t0) => Boundary {
-                time_s: t0,
-                rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s; end of motion from a hinge fit v = c (t₀ − t)₊² of the velocity along the approach",
-                    p.min_phase_s
-                ),
-            },
-            None => Boundary {
-                time_s: thr_t,
-                rule: format!(
-                    "COM speed crosses {vq} m/s (quiet for ≥ {} s after)",
-                    p.min_phase_s
-                ),
-            },
-        }
+    // The rise: the stretch around the fastest frame of the movement that holds the
+    // anchor (between the quiet runs around it) where the COM speed is at least
+    // `rise_com_speed_fraction` of that peak. Its ends are the onset and standing
+    // reached: the movement starts and ends with continuous acceleration, so its
+    // first and last tenths of a second are below any recording's noise, and a level
+    // relative to the peak times it the same way on every recording (and on the
+    // generator's noise-free COM, `synth::RISE_SPEED_FRACTION`).
+    let lo = quiet_runs
+        .iter()
+        .rev()
+        .find(|(_, b)| *b < anchor)
+        .map_or(0, |(_, b)| b + 1);
+    let hi = quiet_runs
+        .iter()
+        .find(|(a, _)| *a > anchor)
+        .map_or(n - 1, |(a, _)| a - 1);
+    let peak = (lo..=hi)
+        .filter(|&k| speed[k].is_finite())
+        .max_by(|&a, &b| speed[a].total_cmp(&speed[b]))
+        .unwrap_or(anchor);
+    let frac = p.rise_com_speed_fraction;
+    let level = frac * speed[peak];
+    let span = level_span(time, &speed, peak, level, min_n);
+    let pct = 100.0 * frac;
+    let rule_level = format!(
+        "COM speed at {pct} % of its rise peak ({:.3} m/s), i.e. {level:.3} m/s",
+        speed[peak]
+    );
+    let standing = span.and_then(|s| s.end).map(|time_s| Boundary {
+        time_s,
+        rule: format!(
+            "{rule_level}: the speed falls below it and stays below for ≥ {} s",
+            p.min_phase_s
+        ),
     });
-    let standing_end_s = match stand_run {
-        Some((_, b)) if b + 1 < n => {
-            notes.push(format!(
-                "the subject moves again from {:.2} s (COM speed ≥ {vq} m/s): the rest of the recording is not analysed",
-                time[b + 1]
-            ));
-            time[b]
-        }
-        Some(_) => time[n - 1],
-        None => f64::NAN,
+    let onset = span.and_then(|s| s.start).map(|time_s| Boundary {
+        time_s,
+        rule: format!(
+            "{rule_level}: the speed reaches it after ≥ {} s below",
+            p.min_phase_s
+        ),
+    });
+    // The equilibria last while the speed stays below the larger of the quiet band
+    // and the rise level (bridging excursions shorter than `min_phase_s`).
+    let hold = vq.max(level);
+    let moving_runs: Vec<(usize, usize)> = runs(n, |k| !(speed[k] < hold))
+        .into_iter()
+        .filter(|(a, b)| b + 1 - a >= min_n)
+        .collect();
+    let standing_end_s = match (&standing, span) {
+        (Some(_), Some(sp)) => match moving_runs.iter().find(|(a, _)| *a > sp.last + 1) {
+            Some(&(a, _)) => {
+                notes.push(format!(
+                    "the subject moves again from {:.2} s (COM speed ≥ {hold:.3} m/s): the rest of the recording is not analysed",
+                    time[a]
+                ));
+                time[a - 1]
+            }
+            None => time[n - 1],
+        },
+        _ => f64::NAN,
     };
+    let seated_start_s = match (&onset, span) {
+        (Some(_), Some(sp)) => moving_runs
+            .iter()
+            .rev()
+            .find(|(_, b)| *b + 1 < sp.first)
+            .map_or(time[0], |&(_, b)| time[b + 1]),
+        _ => f64::NAN,
+    };
+    // The standing frames (for the seat-load estimate's body weight).
+    let stand_frames = span.filter(|_| standing.is_some()).map(|sp| {
+        let end = time.partition_point(|&x| x <= standing_end_s);
+        (sp.last + 1, end.max(sp.last + 1) - 1)
+    });
     if standing.is_none() {
         notes.push(format!(
-            "final standing not reached in the recording (COM speed never stays below {vq} m/s for {} s after the rise)",
+            "final standing not reached in the recording (COM speed never stays below {pct} % of its rise peak for {} s after the rise)",
             p.min_phase_s
         ));
     }
@@ -452,7 +443,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
             running_median5(&t.plates[i].fz_raw),
         ),
         None if !floor.is_empty() => {
-            let w_stand = stand_run.and_then(|(a, b)| {
+            let w_stand = stand_frames.and_then(|(a, b)| {
                 let v: Vec<f64> = (a..=b)
                     .map(|k| feet_load[k])
                     .filter(|x| x.is_finite())
@@ -511,7 +502,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
                     .filter(|q| q.1.is_finite())
                     .collect();
                 let cross = interp(k, &seat_load, thr);
-                let fit = hinge_fit(&pts, Hinge::Before, 1, cross, time[hi]);
+                let fit = unloading_fit(&pts, cross, time[hi]);
                 let what = match &seat_source {
                     SeatSource::Plate(num, name) => format!("seat plate {num} ({name})"),
                     _ => "estimated seat".to_string(),
@@ -545,59 +536,12 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
             }
         }
     }
-    // Rise onset.
-    let onset_anchor = seat_off
-        .as_ref()
-        .map(|b| time.partition_point(|&x| x < b.time_s).min(n - 1))
-        .unwrap_or(anchor);
-    let onset_run = quiet_runs
-        .iter()
-        .copied()
-        .rev()
-        .find(|(_, b)| *b < onset_anchor);
-    let onset = onset_run.map(|(a, b)| {
-        let k = b + 1; // first moving frame
-        let thr_t = interp(k, &speed, vq);
-        // Hinge fit of the velocity along the starting direction over the end of the
-        // quiet run (≤ 0.5 s) up to the first moving frame; kept after the run's
-        // slowest frame.
-        let earliest = time[slowest(a, b)].max(time[b] - 0.5);
-        let start = (a..=b).find(|&j| time[j] >= time[b] - 0.5).unwrap_or(a);
-        let mut to = k;
-        while to + 1 < n && speed[to + 1].is_finite() && speed[to + 1] < HINGE_SPAN * vq {
-            to += 1;
-        }
-        let fit = direction(t, k).and_then(|d| {
-            let pts: Vec<(f64, f64)> = (start..=to)
-                .map(|j| (time[j], along(t, d, j)))
-                .filter(|q| q.1.is_finite())
-                .collect();
-            hinge_fit(&pts, Hinge::After, 2, earliest, time[k])
-        });
-        match fit {
-            Some(t0) => Boundary {
-                time_s: t0,
-                rule: format!(
-                    "COM speed < {vq} m/s for ≥ {} s before; start of motion from a hinge fit v = c (t − t₀)₊² of the velocity along the starting direction",
-                    p.min_phase_s
-                ),
-            },
-            None => Boundary {
-                time_s: thr_t,
-                rule: format!(
-                    "COM speed crosses {vq} m/s (quiet for ≥ {} s before)",
-                    p.min_phase_s
-                ),
-            },
-        }
-    });
     if onset.is_none() {
         notes.push(format!(
-            "no initial seated equilibrium in the recording (COM speed not below {vq} m/s for {} s before the rise): the recording starts during the movement",
+            "no initial seated equilibrium in the recording (COM speed not below {pct} % of its rise peak for {} s before the rise): the recording starts during the movement",
             p.min_phase_s
         ));
     }
-    let seated_start_s = onset_run.map(|(a, _)| time[a]).unwrap_or(f64::NAN);
     // Consistency: onset < seat-off < standing.
     if let (Some(o), Some(s)) = (&onset, &seat_off)
         && !(o.time_s < s.time_s)
@@ -677,7 +621,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let spans = vec![
         span(
             Phase::Seated,
-            onset_run.map(|_| (seated_start_s, true)),
+            real(Some(seated_start_s)).filter(|_| onset.is_some()),
             real(ot),
             rule(&onset, "end = rise onset"),
         ),
@@ -754,6 +698,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         seat_load,
         feet_load,
         com_speed: speed,
+        rise_level_m_s: level,
         notes,
     }
 }
@@ -786,6 +731,7 @@ fn undetected(n: usize, speed: Vec<f64>, feet_load: Vec<f64>, notes: Vec<String>
         seat_load: vec![f64::NAN; n],
         feet_load,
         com_speed: speed,
+        rise_level_m_s: f64::NAN,
         notes,
     }
 }
@@ -796,26 +742,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn hinge_fit_recovers_a_quadratic_start_and_a_linear_unloading() {
+    fn unloading_fit_recovers_a_linear_unloading() {
         let time: Vec<f64> = (0..300).map(|k| k as f64 / 100.0).collect();
-        let start: Vec<(f64, f64)> = time
-            .iter()
-            .map(|&t| (t, 0.01 + 0.8 * (t - 1.0034).max(0.0).powi(2)))
-            .collect();
-        let t0 = hinge_fit(&start[50..130], Hinge::After, 2, 0.5, 1.3).unwrap();
-        assert!((t0 - 1.0034).abs() < 1.5e-4, "{t0}");
         let unload: Vec<(f64, f64)> = time
             .iter()
             .map(|&t| (t, 3.0 + 900.0 * (1.4571 - t).max(0.0)))
             .collect();
-        let t0 = hinge_fit(&unload[120..170], Hinge::Before, 1, 1.2, 1.7).unwrap();
+        let t0 = unloading_fit(&unload[120..170], 1.2, 1.7).unwrap();
         assert!((t0 - 1.4571).abs() < 1.5e-4, "{t0}");
     }
 
     /// A trial with a minimum-jerk rise: forward COM motion from the onset, upward from
     /// 20 % of the rise, seat load `F0 (1 − (u/u_so)²)` until seat-off; noisy COM
     /// positions and seat force filtered as the pipeline does (6 Hz zero-phase) and
-    /// differentiated.
+    /// differentiated. Returns the trial and the true rise onset, seat-off and standing
+    /// reached (onset and standing at 5 % of the noise-free peak COM speed).
     fn synthetic(rise_s: f64) -> (TrialData, [f64; 3]) {
         use crate::signal::{Butterworth, ButterworthSpec};
         let (fs, n, t0, m, g) = (100.0, 600, 1.003, 70.0, 9.81);
@@ -838,6 +779,25 @@ mod tests {
             s - 6.0
         };
         let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
+        // Noise-free speed: d/du of the minimum-jerk polynomial is 30 u² (1 − u)².
+        let dmj = |u: f64, dur: f64| {
+            let u = u.clamp(0.0, 1.0);
+            30.0 * u * u * (1.0 - u) * (1.0 - u) / dur
+        };
+        let true_speed: Vec<f64> = time
+            .iter()
+            .map(|&t| {
+                let vx = 0.25 * dmj((t - t0) / (0.6 * rise_s), 0.6 * rise_s);
+                let vz = 0.4 * dmj((t - t0 - 0.2 * rise_s) / (0.8 * rise_s), 0.8 * rise_s);
+                vx.hypot(vz)
+            })
+            .collect();
+        let pk = (0..n)
+            .max_by(|&a, &b| true_speed[a].total_cmp(&true_speed[b]))
+            .unwrap();
+        let rise = level_span(&time, &true_speed, pk, 0.05 * true_speed[pk], 10).unwrap();
+        let (onset, standing) = (rise.start.unwrap(), rise.end.unwrap());
+        assert!(onset > t0 + 0.05 && standing < end - 0.05);
         let x: Vec<f64> = time
             .iter()
             .map(|&t| 0.25 * mj((t - t0) / (0.6 * rise_s)) + 3e-4 * noise())
@@ -900,7 +860,7 @@ mod tests {
             fit: Default::default(),
             summary: serde_json::Value::Null,
         };
-        (t, [t0, so, end])
+        (t, [onset, so, standing])
     }
 
     #[test]

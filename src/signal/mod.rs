@@ -17,6 +17,9 @@
 //!   second-order one-sided formulas at the ends and at gap edges.
 //! * [`residual_analysis`] — Winter's residual analysis: residual RMS against cut-off,
 //!   straight-line fit of the noise region, intercept → cut-off.
+//! * [`level_span`] — the stretch of a signal above a level around a peak, ends
+//!   interpolated between samples, short dips bridged (movement start and end from a
+//!   speed threshold).
 //! * [`SmoothingSpline`] — a natural cubic smoothing spline (Reinsch form, banded
 //!   LDLᵀ solve, Hutchinson–de Hoog trace), smoothing chosen by generalised
 //!   cross-validation (Woltring's GCVSPL criterion), a given λ, or an equivalent cut-off;
@@ -48,6 +51,7 @@
 
 mod butterworth;
 mod derivative;
+mod level_span;
 mod residual;
 mod runs;
 mod spline;
@@ -60,6 +64,7 @@ pub use derivative::{
     first_derivative, first_derivative_columns, first_derivative_into, second_derivative,
     second_derivative_columns, second_derivative_into,
 };
+pub use level_span::{LevelSpan, level_span};
 pub use residual::{ResidualAnalysis, ResidualConfig, residual_analysis};
 pub use runs::finite_runs;
 pub use spline::{SmoothingSpline, SplineFit, SplineSmoothing, spline_lambda_for_cutoff};

@@ -170,15 +170,60 @@ impl StsDesign {
     }
 }
 
-/// Event times of a trial (s from the first frame).
+/// Fraction of the peak whole-body COM speed that times the rise: rise onset when the
+/// speed first reaches it, standing reached when it falls below it for good. The
+/// default of the pipeline's `[phases] rise_com_speed_fraction`, so the generator's
+/// events and the report's phases follow one definition.
+pub const RISE_SPEED_FRACTION: f64 = 0.05;
+
+/// How long (s) the speed must stay below [`RISE_SPEED_FRACTION`] of its peak before
+/// onset and after standing; the default of `[phases] min_phase_s`.
+pub const RISE_QUIET_S: f64 = 0.1;
+
+/// The designed movement's own times (s from the first frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovementTimes {
+    /// The first segment leaves the seated posture (the trunk starts to flex).
+    pub start_s: f64,
+    /// The seat force reaches zero (a frame time).
+    pub seat_off_s: f64,
+    /// Every segment at its standing angle.
+    pub end_s: f64,
+}
+
+/// Event times of a trial (s from the first frame), as written to the C3D file.
+///
+/// The movement starts and ends with zero acceleration (minimum-jerk-like knots), so
+/// its very first and last 0.1–0.3 s move the body by less than a millimetre: no
+/// recording can time [`MovementTimes::start_s`] or `end_s` to a frame. The phase
+/// events are therefore timed on the noise-free COM speed by the convention of
+/// [`RISE_SPEED_FRACTION`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StsEvents {
-    /// Rise onset: the trunk starts to flex.
+    /// Movement start: the trunk starts to flex.
+    pub movement_start_s: f64,
+    /// Rise onset: the COM speed first reaches [`RISE_SPEED_FRACTION`] of its peak.
     pub rise_onset_s: f64,
     /// Seat-off: the seat force reaches zero (a frame time).
     pub seat_off_s: f64,
-    /// Standing reached: every segment at its standing angle.
+    /// Standing reached: the COM speed falls below [`RISE_SPEED_FRACTION`] of its
+    /// peak and stays below it.
     pub standing_s: f64,
+    /// Movement end: every segment at its standing angle.
+    pub movement_end_s: f64,
+}
+
+impl StsEvents {
+    /// C3D labels and times, in time order.
+    pub fn labelled(&self) -> [(&'static str, f64); 5] {
+        [
+            ("Movement start", self.movement_start_s),
+            ("Rise onset", self.rise_onset_s),
+            ("Seat-off", self.seat_off_s),
+            ("Standing", self.standing_s),
+            ("Movement end", self.movement_end_s),
+        ]
+    }
 }
 
 /// A peak knot at `(t, p)` between `(t0, p0)` and `(t1, p1)`: zero rate, the
@@ -215,7 +260,7 @@ fn bump(
 }
 
 impl StsDesign {
-    /// Profiles and events for a rise starting at `onset_s` lasting `rise_s`;
+    /// Profiles and movement times for a rise starting at `onset_s` lasting `rise_s`;
     /// seat-off is snapped to the frame grid of `frame_rate_hz`. `planar` (ankles at
     /// `ankle_x`) gives the seated and standing centre-of-mass positions.
     pub fn profiles(
@@ -226,7 +271,7 @@ impl StsDesign {
         onset_s: f64,
         rise_s: f64,
         frame_rate_hz: f64,
-    ) -> Result<(SagittalProfiles, StsEvents), SynthError> {
+    ) -> Result<(SagittalProfiles, MovementTimes), SynthError> {
         let at = |u: f64| onset_s + u * rise_s;
         let end = at(1.0);
         // Frame k is at k / rate (s), exactly as the recorder computes it.
@@ -323,12 +368,12 @@ impl StsDesign {
                 ],
             )?,
         };
-        let events = StsEvents {
-            rise_onset_s: onset_s,
+        let times = MovementTimes {
+            start_s: onset_s,
             seat_off_s: t_so,
-            standing_s: end,
+            end_s: end,
         };
-        Ok((p, events))
+        Ok((p, times))
     }
 
     /// The knee-angle profile after seat-off: from the exact state of the two-link

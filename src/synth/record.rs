@@ -6,7 +6,7 @@ use nalgebra::{DVector, Vector3};
 
 use super::SynthError;
 use super::c3d::{self, C3dContent};
-use super::design::{StsDesign, StsEvents};
+use super::design::{MovementTimes, RISE_QUIET_S, RISE_SPEED_FRACTION, StsDesign, StsEvents};
 use super::geometry;
 use super::loads::{self, ContactLoad, SplitDesign};
 use super::motion::StsMotion;
@@ -15,6 +15,7 @@ use super::sts::{PlateTruth, StsSpec, SynthTrial};
 use crate::dynamics::{ExternalWrench, center_of_mass, rnea, root_residual_world};
 use crate::kinematics::{forward_kinematics, frame_position_world};
 use crate::model::{Data, FrameKind, Model};
+use crate::signal::level_span;
 use crate::spatial::Force;
 
 /// Seat load over time: `s₀ m g` while seated, `s₀ m g (1 − u²)` from rise onset
@@ -102,7 +103,7 @@ fn required_wrench(
 pub(crate) fn build_trial(
     spec: &StsSpec,
     scene: Scene,
-    events: Option<StsEvents>,
+    times: Option<MovementTimes>,
     n_frames: usize,
     spf: usize,
     mut rng: Rng,
@@ -208,13 +209,16 @@ pub(crate) fn build_trial(
         .iter()
         .map(|&m| model.frames()[m].name.clone())
         .collect();
+    let events = match times {
+        Some(m) => Some(phase_events(spec, &m, &out.time, &out.com_v)?),
+        None => None,
+    };
     let ev = events
         .map(|e| {
-            vec![
-                ("Rise onset".to_string(), e.rise_onset_s),
-                ("Seat-off".to_string(), e.seat_off_s),
-                ("Standing".to_string(), e.standing_s),
-            ]
+            e.labelled()
+                .into_iter()
+                .map(|(l, t)| (l.to_string(), t))
+                .collect()
         })
         .unwrap_or_default();
     let c3d = c3d::c3d_spec(&C3dContent {
@@ -248,6 +252,38 @@ pub(crate) fn build_trial(
         c3d,
         model: scene.model,
     })
+}
+
+/// The trial's events: the movement's own times and the rise timed on the noise-free
+/// COM speed by the [`RISE_SPEED_FRACTION`] convention (the report's rule).
+fn phase_events(
+    spec: &StsSpec,
+    m: &MovementTimes,
+    time: &[f64],
+    com_v: &[Vector3<f64>],
+) -> Result<StsEvents, SynthError> {
+    let speed: Vec<f64> = com_v.iter().map(|v| v.norm()).collect();
+    let peak = (0..speed.len())
+        .max_by(|&a, &b| speed[a].total_cmp(&speed[b]))
+        .unwrap_or(0);
+    let quiet = ((RISE_QUIET_S * spec.marker_rate_hz).round() as usize).max(1);
+    let span = level_span(time, &speed, peak, RISE_SPEED_FRACTION * speed[peak], quiet);
+    match span.and_then(|s| Some((s.start?, s.end?))) {
+        Some((on, st)) => Ok(StsEvents {
+            movement_start_s: m.start_s,
+            rise_onset_s: on,
+            seat_off_s: m.seat_off_s,
+            standing_s: st,
+            movement_end_s: m.end_s,
+        }),
+        None => Err(SynthError::Consistency {
+            what: format!(
+                "the COM speed does not stay below {} % of its peak ({:.3} m/s) for {RISE_QUIET_S} s before and after the rise: lengthen the holds",
+                100.0 * RISE_SPEED_FRACTION,
+                speed[peak]
+            ),
+        }),
+    }
 }
 
 /// Per-frame truth being collected.

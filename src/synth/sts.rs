@@ -31,7 +31,8 @@ pub struct StsSpec {
     pub subject: Subject,
     /// Slow or fast rise.
     pub condition: Condition,
-    /// Rise duration, onset of trunk flexion to standing reached (s).
+    /// Rise duration, movement start (trunk flexion) to movement end (every segment at
+    /// rest) (s).
     pub rise_duration_s: f64,
     /// Seated hold before the rise (s).
     pub seated_hold_s: f64,
@@ -277,7 +278,7 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
     let rate = spec.marker_rate_hz;
     let onset = (spec.seated_hold_s * rate).round() / rate;
     let (legs, planar) = planar_for(&model)?;
-    let (profiles, events) =
+    let (profiles, times) =
         design.profiles(&legs, &planar, 0.0, onset, spec.rise_duration_s, rate)?;
     let motion = StsMotion::new(&model, profiles, 0.0)?;
     let mut data = Data::new(&model);
@@ -293,17 +294,17 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
         layout,
         seat: Some(SeatLoad {
             seated_n,
-            onset_s: events.rise_onset_s,
-            seat_off_s: events.seat_off_s,
+            onset_s: times.start_s,
+            seat_off_s: times.seat_off_s,
         }),
         design,
     };
-    let total = events.standing_s + spec.standing_hold_s;
+    let total = times.end_s + spec.standing_hold_s;
     let n_frames = (total * rate).round() as usize + 1;
     build_trial(
         spec,
         scene,
-        Some(events),
+        Some(times),
         n_frames,
         spf,
         noise_rng(spec.seed),

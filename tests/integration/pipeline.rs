@@ -475,6 +475,25 @@ fn session_and_pipeline_mistakes_are_named_before_anything_runs() {
         !o.status.success() && stderr.contains("max_iter") && stderr.contains("pipe.toml"),
         "{stderr}"
     );
+    // A rise fraction that is not a fraction.
+    let dir = session("pipe-frac", "", &[("good.c3d", good.clone())]);
+    let p = std::fs::read_to_string(dir.join("pipe.toml")).unwrap();
+    std::fs::write(
+        dir.join("pipe.toml"),
+        p.replace(
+            "rise_com_speed_fraction = 0.05",
+            "rise_com_speed_fraction = 5.0",
+        ),
+    )
+    .unwrap();
+    let o = bin().arg("plan").arg(&dir).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && stderr.contains("rise_com_speed_fraction = 5")
+            && stderr.contains("pipe.toml"),
+        "{stderr}"
+    );
     let dir = session("missing", "", &[("good.c3d", good)]);
     std::fs::remove_file(dir.join("good.c3d")).unwrap();
     let o = bin().arg("plan").arg(&dir).output().unwrap();

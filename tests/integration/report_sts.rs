@@ -269,28 +269,6 @@ fn check_page(dom: &str, log: &str) {
     }
 }
 
-/// From the generator's truth table: the first frame after `after` (s) from which the
-/// pelvis's vertical velocity (root `tz` row, pelvis axes) stays below 0.1 mm/s — the end of the
-/// rise of the body.
-fn pelvis_stops_rising(truth: &Path, after: f64) -> Option<f64> {
-    let text = std::fs::read_to_string(truth).ok()?;
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next()?.split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
-    let (ct, cj, cd, cv) = (col("time_s"), col("joint"), col("dof"), col("qd"));
-    let mut series = Vec::new();
-    for l in lines {
-        let f: Vec<&str> = l.split(',').collect();
-        if f[cj] == "root" && f[cd] == "tz" {
-            series.push((f[ct].parse::<f64>().ok()?, f[cv].parse::<f64>().ok()?));
-        }
-    }
-    let last_moving = series
-        .iter()
-        .rposition(|&(t, v)| t > after && v.abs() > 1e-4)?;
-    series.get(last_moving + 1).map(|p| p.0)
-}
-
 /// Peak extensor moments (N·m) of the generating torques (`tau` of the `ry` rows:
 /// hips and knees summed over both sides, lumbar = sacrum; extension positive: hip
 /// `+`, knee `−`, sacrum `−`).
@@ -359,12 +337,11 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
         }
     }
-    // Phase boundaries vs the generating events (C3D), within 2 frames: rise onset and
-    // seat-off. The generator's `Standing` event marks the end of *every* segment's
-    // motion (arms and head settle at < 0.1 rad/s, under the marker noise, for up to
-    // 0.25 s); the report detects the end of the rise of the body (COM at rest), which
-    // the truth gives as the instant the pelvis stops rising (root vertical velocity
-    // zero): that is checked within 2 frames, the gap to `Standing` is printed.
+    // Phase boundaries vs the generating events (C3D), within 2 frames. The generator
+    // times `Rise onset` and `Standing` on its noise-free COM speed (5 % of the peak,
+    // the report's default rule) and `Seat-off` on the seat force; the gaps to the
+    // movement's own first and last instants (`Movement start` / `Movement end`,
+    // below any noise) are printed.
     let phases = Table::read_parquet(&out.join("sts_phases.parquet")).unwrap();
     let cfg: toml::Value =
         toml::from_str(&std::fs::read_to_string(session.join("session.toml")).unwrap()).unwrap();
@@ -392,28 +369,21 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             assert_eq!(strs(&phases, "status")[r], "complete", "{name} {phase}");
             value(&phases, "start_s", r)
         };
-        for (label, phase) in [("Rise onset", "transient_1"), ("Seat-off", "transient_2")] {
+        for (label, phase) in [
+            ("Rise onset", "transient_1"),
+            ("Seat-off", "transient_2"),
+            ("Standing", "standing"),
+        ] {
             let d = (start(phase) - ev(label)) * rate;
             lines.push(format!("{name} {label}: {d:+.2} frames"));
             worst = worst.max(d.abs());
             assert!(d.abs() <= 2.0, "{name} {label}: {d:+.2} frames");
         }
-        let st = start("standing");
         lines.push(format!(
-            "{name} Standing event: {:+.2} frames",
-            (st - ev("Standing")) * rate
+            "{name} movement start → onset {:+.2} frames, standing → movement end {:+.2} frames",
+            (ev("Rise onset") - ev("Movement start")) * rate,
+            (ev("Movement end") - ev("Standing")) * rate,
         ));
-        let truth = session.join("truth").join(format!("{name}_truth.csv"));
-        if let Some(t_rest) = pelvis_stops_rising(&truth, ev("Seat-off")) {
-            let d = (st - t_rest) * rate;
-            lines.push(format!(
-                "{name} pelvis stops rising (truth): {d:+.2} frames"
-            ));
-            worst = worst.max(d.abs());
-            assert!(d.abs() <= 2.0, "{name} standing: {d:+.2} frames");
-        } else {
-            eprintln!("{name}: no truth table, standing not checked");
-        }
     }
     eprintln!(
         "phase boundaries: worst {worst:.2} frames\n{}",

@@ -16,7 +16,9 @@ use biodyn::model::builtin::Subject;
 use biodyn::model::{Data, FrameKind, Model, quat_from_slice};
 use biodyn::synth::c3d::Storage;
 use biodyn::synth::profile::{Knot, Profile};
-use biodyn::synth::{Condition, StsSpec, SynthTrial, generate, generate_static};
+use biodyn::synth::{
+    Condition, RISE_QUIET_S, RISE_SPEED_FRACTION, StsSpec, SynthTrial, generate, generate_static,
+};
 use nalgebra::{DVector, Vector2, Vector3};
 
 fn spec(condition: Condition) -> StsSpec {
@@ -222,9 +224,9 @@ fn synth_velocity_and_acceleration_are_the_derivatives_of_q() {
         let h = 1e-5;
         let mut worst: f64 = 0.0;
         // Through every phase, including just after seat-off and the last approach.
-        let span = ev.standing_s - ev.rise_onset_s;
+        let span = ev.movement_end_s - ev.movement_start_s;
         for k in 0..=60 {
-            let time = ev.rise_onset_s - 0.05 + (span + 0.1) * k as f64 / 60.0;
+            let time = ev.movement_start_s - 0.05 + (span + 0.1) * k as f64 / 60.0;
             t.motion.state(time, &mut q, &mut v, &mut a).unwrap();
             t.motion
                 .state(time - h, &mut q0, &mut v0, &mut scratch)
@@ -326,7 +328,24 @@ fn synth_seat_unloads_exactly_at_seat_off() {
         // While seated the seat carries most of the body weight.
         let bw = weight(&t.model);
         assert!(seat.wrench_world[0].f.z > 0.6 * bw && seat.wrench_world[0].f.z < 0.95 * bw);
-        assert!(ev.rise_onset_s < ev.seat_off_s && ev.seat_off_s < ev.standing_s);
+        let times = ev.labelled().map(|(_, t)| t);
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "{ev:?}");
+        // The rise's ends are where the true COM speed is 5 % of its peak.
+        let speed: Vec<f64> = t.com_velocity.iter().map(|v| v.norm()).collect();
+        let peak = speed.iter().copied().fold(0.0, f64::max);
+        let at = |time: f64| {
+            let k = (time * 100.0).floor() as usize;
+            let u = time * 100.0 - k as f64;
+            speed[k] + u * (speed[k + 1] - speed[k])
+        };
+        for e in [ev.rise_onset_s, ev.standing_s] {
+            assert!((at(e) / peak - RISE_SPEED_FRACTION).abs() < 1e-9, "{e}");
+        }
+        // The movement's own first and last 0.1 s move the COM by < 3 mm (why the rise
+        // is timed by the speed convention).
+        let com_at = |time: f64| t.com[(time * 100.0).round() as usize];
+        assert!((com_at(ev.movement_start_s + 0.1) - com_at(ev.movement_start_s)).norm() < 3e-3);
+        assert!((com_at(ev.movement_end_s) - com_at(ev.movement_end_s - 0.1)).norm() < 3e-3);
     }
 }
 
@@ -419,7 +438,7 @@ fn synth_static_phases_hold_static_torques() {
         let m = &t.model;
         let mut d = Data::new(m);
         let (lo, hi) = match t.events {
-            Some(e) => (e.rise_onset_s, e.standing_s),
+            Some(e) => (e.movement_start_s, e.movement_end_s),
             None => (f64::INFINITY, f64::NEG_INFINITY),
         };
         let upper: Vec<usize> = [
@@ -472,8 +491,8 @@ fn synth_fast_rise_needs_larger_hip_and_knee_torques() {
         assert!(f > 1.05 * s, "{j}: fast {f} vs slow {s}");
     }
     let (ds, df) = (
-        slow.events.unwrap().standing_s - slow.events.unwrap().rise_onset_s,
-        fast.events.unwrap().standing_s - fast.events.unwrap().rise_onset_s,
+        slow.events.unwrap().movement_end_s - slow.events.unwrap().movement_start_s,
+        fast.events.unwrap().movement_end_s - fast.events.unwrap().movement_start_s,
     );
     assert!((2.5..=3.0).contains(&ds) && (1.2..=1.5).contains(&df));
 }
@@ -530,13 +549,18 @@ fn round_trip(t: &SynthTrial, tag: &str, tol_m: f64, tol_n: f64, tol_nm: f64) {
         }
     }
     let labels: Vec<&str> = r.events.iter().map(|e| e.label.as_str()).collect();
-    assert_eq!(labels, ["Rise onset", "Seat-off", "Standing"]);
+    assert_eq!(
+        labels,
+        [
+            "Movement start",
+            "Rise onset",
+            "Seat-off",
+            "Standing",
+            "Movement end"
+        ]
+    );
     let ev = t.events.unwrap();
-    for (e, want) in r
-        .events
-        .iter()
-        .zip([ev.rise_onset_s, ev.seat_off_s, ev.standing_s])
-    {
+    for (e, (_, want)) in r.events.iter().zip(ev.labelled()) {
         assert_eq!(e.context, "General");
         assert!((e.time_s - want).abs() < 1e-6);
     }
@@ -652,7 +676,7 @@ fn synth_cli_writes_a_complete_session_and_never_overwrites() {
             "subject,trial,condition,frame,time_s,joint,dof,q,qd,qdd,tau"
         );
         assert_eq!(lines.count(), r.n_frames() * 42, "{t}");
-        assert_eq!(r.events.len(), if t == "static" { 0 } else { 3 });
+        assert_eq!(r.events.len(), if t == "static" { 0 } else { 5 });
     }
     let toml = std::fs::read_to_string(out.join("session.toml")).unwrap();
     assert!(toml.starts_with("# biodyn session — written by `biodyn synth sts` (see README.md)\npipeline = \"sts\"\nstatic = \"static.c3d\"\n"));
@@ -693,5 +717,30 @@ fn synth_cli_writes_a_complete_session_and_never_overwrites() {
             .to_string_lossy()
             .ends_with(".partial")
     }));
+    // `--no-truth` into a folder that does not exist yet: created, no truth/.
+    let bare = dir.join("new").join("bare");
+    let o = bin()
+        .args(["synth", "sts", "--no-truth", "--out"])
+        .arg(&bare)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(bare.join("fast_2.c3d").is_file() && bare.join("session.toml").is_file());
+    assert!(!bare.join("truth").exists());
+    assert!(
+        std::fs::read_to_string(bare.join("README.md"))
+            .unwrap()
+            .contains("--no-truth")
+    );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn synth_events_follow_the_report_phase_convention() {
+    // The generator times `Rise onset` and `Standing` with the report's default rule;
+    // if either default moves, the synthetic check of the report would compare two
+    // different definitions.
+    let p = biodyn::pipeline::config::PhaseStage::default();
+    assert_eq!(p.rise_com_speed_fraction, RISE_SPEED_FRACTION);
+    assert_eq!(p.min_phase_s, RISE_QUIET_S);
 }

@@ -1,0 +1,152 @@
+//! The stretch of a signal above a level around a peak, with its ends interpolated
+//! between samples: the threshold-crossing rule used to time the start and end of a
+//! movement from a speed (e.g. "the rise lasts while the COM speed is at least 5 % of
+//! its peak").
+//!
+//! Dips below the level shorter than `min_below` samples are bridged (noise, a brief
+//! pause), so an end is accepted only where the signal then stays below the level
+//! for at least `min_below` samples. The same function times the generator's events
+//! from the noise-free speed and the report's phases from the measured one, so the
+//! two follow one definition.
+
+/// Where the stretch above a level starts and ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelSpan {
+    /// First and last sample of the stretch (inclusive).
+    pub first: usize,
+    /// Last sample of the stretch.
+    pub last: usize,
+    /// Upward crossing before `first`, interpolated linearly (time units of the
+    /// input); `None` when no sustained stretch below the level precedes it (the record
+    /// starts during the stretch, or a NaN sample comes first).
+    pub start: Option<f64>,
+    /// Downward crossing after `last`, likewise; `None` when the signal does not then
+    /// stay below the level for `min_below` samples inside the record.
+    pub end: Option<f64>,
+}
+
+/// The stretch around sample `peak` where `x ≥ level`, bridging dips below `level`
+/// shorter than `min_below` samples (at least 1). `time` and `x` have the same
+/// length; `None` if `peak` is out of range or `x[peak]` is not at least `level`.
+///
+/// A NaN sample ends the search in its direction: that end is then `None`.
+pub fn level_span(
+    time: &[f64],
+    x: &[f64],
+    peak: usize,
+    level: f64,
+    min_below: usize,
+) -> Option<LevelSpan> {
+    let n = x.len().min(time.len());
+    if peak >= n || !(x[peak] >= level) {
+        return None;
+    }
+    let min_below = min_below.max(1);
+    let below = |k: usize| x[k] < level;
+    // Backwards from the peak.
+    let mut first = peak;
+    let start = loop {
+        if first == 0 {
+            break None;
+        }
+        let k = first - 1;
+        if x[k].is_nan() {
+            break None;
+        }
+        if !below(k) {
+            first = k;
+            continue;
+        }
+        // A stretch below the level ends at k: how long is it?
+        let mut j = k;
+        while j > 0 && x[j - 1] < level {
+            j -= 1;
+        }
+        let len = k + 1 - j;
+        if len >= min_below {
+            break Some(crossing(time, x, k, first, level));
+        }
+        if j == 0 || x[j - 1].is_nan() {
+            break None;
+        }
+        first = j - 1;
+    };
+    let mut last = peak;
+    let end = loop {
+        if last + 1 >= n {
+            break None;
+        }
+        let k = last + 1;
+        if x[k].is_nan() {
+            break None;
+        }
+        if !below(k) {
+            last = k;
+            continue;
+        }
+        let mut j = k;
+        while j + 1 < n && x[j + 1] < level {
+            j += 1;
+        }
+        let len = j + 1 - k;
+        if len >= min_below {
+            break Some(crossing(time, x, last, k, level));
+        }
+        if j + 1 >= n || x[j + 1].is_nan() {
+            break None;
+        }
+        last = j + 1;
+    };
+    Some(LevelSpan {
+        first,
+        last,
+        start,
+        end,
+    })
+}
+
+/// Time at which the straight line through samples `a` and `b` (adjacent, one on each
+/// side of `level`) crosses it.
+fn crossing(time: &[f64], x: &[f64], a: usize, b: usize, level: f64) -> f64 {
+    let (xa, xb) = (x[a], x[b]);
+    if xa == xb {
+        return time[b];
+    }
+    time[a] + (time[b] - time[a]) * (level - xa) / (xb - xa)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ends_of_a_bump_are_interpolated_and_short_dips_bridged() {
+        // A triangle 0 → 1 → 0 over [1, 3] s sampled at 10 Hz: level 0.25 is crossed
+        // at 1.25 s and 2.75 s exactly (linear between samples).
+        let time: Vec<f64> = (0..41).map(|k| k as f64 * 0.1).collect();
+        let mut x: Vec<f64> = time
+            .iter()
+            .map(|&t| (1.0 - (t - 2.0).abs()).max(0.0))
+            .collect();
+        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        assert!((s.start.unwrap() - 1.25).abs() < 1e-12 && (s.end.unwrap() - 2.75).abs() < 1e-12);
+        assert_eq!((s.first, s.last), (13, 27));
+        // A two-sample dip inside is bridged; a three-sample one is not.
+        x[17] = 0.0;
+        x[18] = 0.0;
+        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().first, 13);
+        x[19] = 0.0;
+        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        assert_eq!(s.first, 20);
+        assert!((s.start.unwrap() - (1.9 + 0.1 * 0.25)).abs() < 1e-12);
+        // Too few samples below at the end of the record: no end.
+        let cut = &x[..28];
+        assert_eq!(level_span(&time[..28], cut, 20, 0.25, 3).unwrap().end, None);
+        // A NaN before the start: no start.
+        x[12] = f64::NAN;
+        x[17..20].fill(0.5);
+        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().start, None);
+        // The peak must be at the level.
+        assert!(level_span(&time, &x, 5, 0.25, 3).is_none());
+    }
+}
