@@ -6,8 +6,9 @@
 //! acceleration (child-frame angular velocity for rotations; rad/s, rad/s², or m/s,
 //! m/s²), `euler_seq`/`euler_deg` the joint's Cardan view in degrees (the k-th angle
 //! of the sequence on the k-th rotational row). `marker_fit`: one row per frame ×
-//! marker with the model-minus-measured offset (m) and its norm; NaN where the marker
-//! was missing or the frame failed.
+//! marker with the measured position the fit used (m; NaN in a gap) and the
+//! model-minus-measured offset (m) and its norm (NaN where the marker was missing or
+//! had weight 0, or the frame failed).
 
 use nalgebra::{DVector, Vector3};
 
@@ -165,7 +166,8 @@ pub fn kinematics_table(
     t
 }
 
-/// The `marker_fit` table (model minus measured, m).
+/// The `marker_fit` table: the measured marker position `x, y, z` (m, lab, as fitted:
+/// after filtering) and the model-minus-measured offset `dx, dy, dz`, `error` (m).
 pub fn marker_fit_table(
     model: &Model,
     id: &TrialId,
@@ -178,12 +180,9 @@ pub fn marker_fit_table(
     let rows = n * m;
     let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
     let (mut names, mut bodies) = (Dict::with_capacity(rows), Dict::with_capacity(rows));
-    let (mut dx, mut dy, mut dz, mut err) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
+    let col = || Vec::with_capacity(rows);
+    let (mut x, mut y, mut z) = (col(), col(), col());
+    let (mut dx, mut dy, mut dz, mut err) = (col(), col(), col(), col());
     let body_of: Vec<&str> = marker_names
         .iter()
         .map(|name| {
@@ -196,10 +195,14 @@ pub fn marker_fit_table(
     for k in 0..n {
         for (i, name) in marker_names.iter().enumerate() {
             let e: Vector3<f64> = traj.residuals[k * m + i];
+            let p: Vector3<f64> = traj.measured[k * m + i];
             frames.push(k as i64);
             times.push(time[k]);
             names.push(name);
             bodies.push(body_of[i]);
+            x.push(p.x);
+            y.push(p.y);
+            z.push(p.z);
             dx.push(e.x);
             dy.push(e.y);
             dz.push(e.z);
@@ -210,6 +213,9 @@ pub fn marker_fit_table(
     id_columns(&mut t, id, &frames, &times);
     t.push("marker", Column::Dict(names))
         .push("body", Column::Dict(bodies))
+        .push("x", Column::F64(x))
+        .push("y", Column::F64(y))
+        .push("z", Column::F64(z))
         .push("dx", Column::F64(dx))
         .push("dy", Column::F64(dy))
         .push("dz", Column::F64(dz))

@@ -34,6 +34,12 @@ pub mod trial;
 
 pub use error::{PipelineError, Stage};
 
+/// Version of the output tables' layout, recorded in `provenance.json`
+/// (`output_format`) and bumped whenever a table gains, loses or changes a column, so
+/// that readers of earlier outputs (`biodyn report sts`) know to re-run the pipeline.
+/// 2: `marker_fit` holds the measured positions `x, y, z`.
+pub const OUTPUT_FORMAT: u32 = 2;
+
 /// Identification columns that start every table.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrialId {

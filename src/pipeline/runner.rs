@@ -623,6 +623,7 @@ fn write_provenance(
     let prov = serde_json::json!({
         "schema": "biodyn.provenance/1",
         "biodyn_version": env!("CARGO_PKG_VERSION"),
+        "output_format": super::OUTPUT_FORMAT,
         "git_commit": git_commit(),
         "command": std::env::args().collect::<Vec<_>>(),
         "finished_unix_s": std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0),

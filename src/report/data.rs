@@ -96,9 +96,9 @@ pub struct JointKinematics {
 pub struct FitSeries {
     /// Σ error² over the markers present (m²).
     pub sum_sq: Vec<f64>,
-    /// Σ |c_body|² over the same markers, with c the marker's segment COM (m²): the
-    /// estimate of ‖X_exp‖² used for the global relative error.
-    pub sum_sq_ref: Vec<f64>,
+    /// Σ ‖x_measured‖² over the same markers (m²): ‖X_exp‖² of the global relative
+    /// error.
+    pub sum_sq_measured: Vec<f64>,
     /// Markers present.
     pub count: Vec<usize>,
     /// Mean absolute error per lab direction over all frames and markers (m).
@@ -363,7 +363,11 @@ impl TrialData {
         // Marker fit.
         let (mt, mp) = read(dir, "marker_fit")?;
         let mfr = frames(&mt, &mp)?;
-        let mb = strs(&mt, "body", &mp)?;
+        let (mx, my, mz) = (
+            f64s(&mt, "x", &mp)?,
+            f64s(&mt, "y", &mp)?,
+            f64s(&mt, "z", &mp)?,
+        );
         let (dx, dy, dz, err) = (
             f64s(&mt, "dx", &mp)?,
             f64s(&mt, "dy", &mp)?,
@@ -372,7 +376,7 @@ impl TrialData {
         );
         let mut fit = FitSeries {
             sum_sq: vec![0.0; n],
-            sum_sq_ref: vec![0.0; n],
+            sum_sq_measured: vec![0.0; n],
             count: vec![0; n],
             mean_abs: [0.0; 3],
         };
@@ -382,12 +386,8 @@ impl TrialData {
             if k >= n || !err[r].is_finite() {
                 continue;
             }
-            let c = body_com.get(&mb[r]);
-            let cref = c
-                .map(|c| c[0][k].powi(2) + c[1][k].powi(2) + c[2][k].powi(2))
-                .unwrap_or(f64::NAN);
             fit.sum_sq[k] += err[r] * err[r];
-            fit.sum_sq_ref[k] += cref;
+            fit.sum_sq_measured[k] += mx[r] * mx[r] + my[r] * my[r] + mz[r] * mz[r];
             fit.count[k] += 1;
             fit.mean_abs[0] += dx[r].abs();
             fit.mean_abs[1] += dy[r].abs();
@@ -432,26 +432,16 @@ impl TrialData {
     }
 
     /// Global relative error per frame (%), seed 001 Fig. 6: `100 ‖X_mod − X_exp‖ /
-    /// ‖X_exp‖` with ‖X_exp‖ estimated from the segment centres of mass of the markers'
-    /// segments (the tables do not hold the measured positions), scaled so that its
-    /// mean equals the exact mean in `summary.json`. Returns the series and the scale.
-    pub fn global_relative_error_pct(&self) -> (Vec<f64>, f64) {
-        let raw: Vec<f64> = (0..self.n_frames())
+    /// ‖X_exp‖` over the stacked coordinates of the markers fitted in that frame.
+    pub fn global_relative_error_pct(&self) -> Vec<f64> {
+        (0..self.n_frames())
             .map(|k| {
-                if self.fit.count[k] == 0 || !(self.fit.sum_sq_ref[k] > 0.0) {
+                if self.fit.count[k] == 0 || !(self.fit.sum_sq_measured[k] > 0.0) {
                     f64::NAN
                 } else {
-                    100.0 * (self.fit.sum_sq[k] / self.fit.sum_sq_ref[k]).sqrt()
+                    100.0 * (self.fit.sum_sq[k] / self.fit.sum_sq_measured[k]).sqrt()
                 }
             })
-            .collect();
-        let exact = self.summary["fit"]["global_relative_error_pct"]["mean"].as_f64();
-        let fin: Vec<f64> = raw.iter().copied().filter(|v| v.is_finite()).collect();
-        let mean = fin.iter().sum::<f64>() / fin.len().max(1) as f64;
-        let scale = match exact {
-            Some(e) if e.is_finite() && mean > 0.0 => e / mean,
-            _ => 1.0,
-        };
-        (raw.iter().map(|v| v * scale).collect(), scale)
+            .collect()
     }
 }

@@ -248,7 +248,7 @@ pub fn fit(c: &Context) -> Result<Figure, String> {
         .trials
         .iter()
         .enumerate()
-        .map(|(i, t)| (i, t.gre.0.clone()))
+        .map(|(i, t)| (i, t.gre.clone()))
         .collect();
     let rms: Vec<(usize, Vec<f64>)> = c
         .trials
@@ -280,7 +280,7 @@ pub fn fit(c: &Context) -> Result<Figure, String> {
     ];
     Ok(Figure {
         id: "fig-fit".into(),
-        caption: "Kinematic fit over time: global relative error 100‖X_mod − X_exp‖/‖X_exp‖ (‖X_exp‖ estimated from the segment centres of mass and scaled to the exact trial mean of summary.json) and the RMS marker distance (exact, from marker_fit). Thin vertical lines: seat-off.".into(),
+        caption: "Kinematic fit over time: global relative error 100‖X_mod − X_exp‖/‖X_exp‖ over the markers fitted in each frame and the RMS marker distance (both from marker_fit). Thin vertical lines: seat-off.".into(),
         svg: svg::panels("fig-fit-svg", "Kinematic fit", &panels, 2, (560, 300), &c.legend())?,
     })
 }

@@ -124,8 +124,9 @@ fn canon(p: &Path) -> PathBuf {
 }
 
 /// Why the pipeline outputs in `plan.out_dir` are missing or stale (empty = fresh):
-/// no `provenance.json`, another biodyn version, a changed session file, pipeline or
-/// input (SHA-256), or a trial folder missing for a trial the provenance lists as done.
+/// no `provenance.json`, another biodyn version or table layout
+/// ([`crate::pipeline::OUTPUT_FORMAT`]), a changed session file, pipeline or input
+/// (SHA-256), or a trial folder missing for a trial the provenance lists as done.
 pub fn staleness(plan: &Plan) -> Vec<String> {
     let prov_path = plan.out_dir.join("provenance.json");
     let prov: serde_json::Value = match std::fs::read_to_string(&prov_path)
@@ -141,6 +142,13 @@ pub fn staleness(plan: &Plan) -> Vec<String> {
         why.push(format!(
             "outputs written by biodyn {v}, this is {}",
             env!("CARGO_PKG_VERSION")
+        ));
+    }
+    let format = prov["output_format"].as_u64().unwrap_or(1);
+    if format != u64::from(crate::pipeline::OUTPUT_FORMAT) {
+        why.push(format!(
+            "outputs in table layout {format}, this biodyn writes layout {}",
+            crate::pipeline::OUTPUT_FORMAT
         ));
     }
     if prov["session"]["sha256"].as_str() != Some(plan.session.sha256.as_str()) {

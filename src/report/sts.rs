@@ -148,8 +148,8 @@ pub struct TrialAnalysis {
     pub angles: BTreeMap<String, Vec<f64>>,
     /// Extensor moments (N·m/kg) per frame by joint or group key.
     pub extensor: BTreeMap<String, Vec<f64>>,
-    /// Global relative error (%) per frame and the scale applied to its estimate.
-    pub gre: (Vec<f64>, f64),
+    /// Global relative error (%) per frame.
+    pub gre: Vec<f64>,
     /// Peaks and impulses.
     pub peaks: Vec<PeakRow>,
     /// Scalars.
@@ -475,12 +475,6 @@ impl TrialAnalysis {
             notes.push(format!(
                 "the stick figure's model differs from the pipeline's (COM up to {:.1} mm apart): the figure is approximate",
                 1e3 * s.com_mismatch_m
-            ));
-        }
-        if (gre.1 - 1.0).abs() > 0.25 {
-            notes.push(format!(
-                "the global relative error curve is an estimate scaled by {:.2} to the exact mean",
-                gre.1
             ));
         }
         let missing_arm: Vec<String> = data.summary["markers_missing_from_file"]

@@ -184,6 +184,10 @@ fn value(t: &Table, name: &str, row: usize) -> f64 {
     }
 }
 
+fn value_col(t: &Table, name: &str) -> Vec<f64> {
+    (0..t.n_rows()).map(|r| value(t, name, r)).collect()
+}
+
 /// Every printed number equals its table cell: the exact value in `data-value`, and
 /// the text rounded from it.
 fn check_numbers(dom: &str, dir: &Path) -> usize {
@@ -326,6 +330,14 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
     // A second call finds the outputs fresh.
     let (again, _) = report(&session, &work);
     assert!(again.contains("are fresh"), "{again}");
+    // Outputs in an earlier table layout are stale.
+    let prov_path = work.join("run").join("provenance.json");
+    let prov = std::fs::read_to_string(&prov_path).unwrap();
+    let layout = format!("\"output_format\": {}", biodyn::pipeline::OUTPUT_FORMAT);
+    assert!(prov.contains(&layout), "{prov}");
+    std::fs::write(&prov_path, prov.replace(&layout, "\"output_format\": 1")).unwrap();
+    let (third, _) = report(&session, &work);
+    assert!(third.contains("table layout 1"), "{third}");
     for t in [
         "sts_phases",
         "sts_peaks",
@@ -384,6 +396,45 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             (ev("Rise onset") - ev("Movement start")) * rate,
             (ev("Movement end") - ev("Standing")) * rate,
         ));
+    }
+    // The measured positions in `marker_fit` give the IK's own global relative error:
+    // per frame 100 √(Σ d²) / √(Σ x²), its mean and maximum equal summary.json's.
+    for tr in cfg["trial"].as_array().unwrap() {
+        let name = Path::new(tr["file"].as_str().unwrap())
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
+        let dir = work.join("run").join(&name);
+        let mf = Table::read_parquet(&dir.join("marker_fit.parquet")).unwrap();
+        let (frame, x, y, z, e) = (
+            value_col(&mf, "frame"),
+            value_col(&mf, "x"),
+            value_col(&mf, "y"),
+            value_col(&mf, "z"),
+            value_col(&mf, "error"),
+        );
+        let n = 1 + frame.iter().fold(0.0f64, |a, &b| a.max(b)) as usize;
+        let (mut d2, mut x2) = (vec![0.0; n], vec![0.0; n]);
+        for r in 0..mf.n_rows() {
+            if e[r].is_finite() {
+                let k = frame[r] as usize;
+                d2[k] += e[r] * e[r];
+                x2[k] += x[r] * x[r] + y[r] * y[r] + z[r] * z[r];
+            }
+        }
+        let gre: Vec<f64> = (0..n).map(|k| 100.0 * (d2[k] / x2[k]).sqrt()).collect();
+        let mean = gre.iter().sum::<f64>() / n as f64;
+        let max = gre.iter().copied().fold(0.0, f64::max);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        let g = &summary["fit"]["global_relative_error_pct"];
+        let (sm, sx) = (g["mean"].as_f64().unwrap(), g["max"].as_f64().unwrap());
+        assert!(
+            (mean - sm).abs() < 1e-6 * sm && (max - sx).abs() < 1e-6 * sx,
+            "{name}: GRE from marker_fit mean {mean} max {max}, summary {sm} {sx}"
+        );
     }
     eprintln!(
         "phase boundaries: worst {worst:.2} frames\n{}",
