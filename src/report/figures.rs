@@ -597,63 +597,72 @@ pub fn torques(c: &Context) -> Result<Figure, String> {
 
 /// 5b. Joint force components (seed 001 Fig. 11), subject axes.
 pub fn forces(c: &Context) -> Result<Figure, String> {
-    // The side whose foot carries more plate load (the right when equal).
-    let load = |side: &str| -> f64 {
-        c.trials
-            .iter()
-            .flat_map(|t| {
-                t.data
-                    .plates
-                    .iter()
-                    .filter(move |p| p.body.as_deref() == Some(&format!("foot_{side}")))
-                    .map(|p| p.fz.iter().filter(|v| v.is_finite()).sum::<f64>())
-            })
-            .sum()
-    };
-    let drop = if load("l") > load("r") { "_r" } else { "_l" };
-    let chosen: Vec<String> = joints(c)
-        .into_iter()
-        .filter(|j| !j.ends_with(drop))
-        .collect();
-    let mut panels = Vec::new();
-    for j in &chosen {
-        for (name, comp) in [("forward", 0usize), ("lateral (left)", 1), ("vertical", 2)] {
-            let ys = c
-                .trials
-                .iter()
-                .enumerate()
-                .filter_map(|(i, t)| {
-                    t.data.wrench(j, "lab").map(|w| {
-                        let f = t.forward;
-                        (
-                            i,
-                            (0..t.data.n_frames())
-                                .map(|k| match comp {
-                                    0 => f.x * w.f[0][k] + f.y * w.f[1][k],
-                                    1 => -f.y * w.f[0][k] + f.x * w.f[1][k],
-                                    _ => w.f[2][k],
-                                })
-                                .collect(),
-                        )
-                    })
-                })
-                .collect();
-            panels.push(c.time_panel(&format!("{j}: F {name}"), "force (N)", ys));
+    // One row per joint; the two sides of a bilateral joint share its panels (right
+    // solid, left pale), so every joint is shown without doubling the figure.
+    let all = joints(c);
+    let mut rows: Vec<(String, Vec<(String, f64, u32)>)> = Vec::new();
+    for j in &all {
+        let (base, side) = match j.rsplit_once('_') {
+            Some((b, s)) if s == "l" || s == "r" => (b.to_string(), s),
+            _ => (j.clone(), ""),
+        };
+        let style = if side == "l" { (0.4, 1) } else { (0.95, 2) };
+        match rows.iter_mut().find(|(b, _)| *b == base) {
+            Some((_, v)) => v.push((j.clone(), style.0, style.1)),
+            None => rows.push((base, vec![(j.clone(), style.0, style.1)])),
         }
     }
+    let mut panels = Vec::new();
+    for (base, members) in &rows {
+        let sides = if members.len() > 1 { " (R, L)" } else { "" };
+        for (name, comp) in [("forward", 0usize), ("lateral (left)", 1), ("vertical", 2)] {
+            let mut lines = Vec::new();
+            for t in c.trials {
+                for (j, opacity, width) in members {
+                    let Some(w) = t.data.wrench(j, "lab") else {
+                        continue;
+                    };
+                    let f = t.forward;
+                    let y: Vec<f64> = (0..t.data.n_frames())
+                        .map(|k| match comp {
+                            0 => f.x * w.f[0][k] + f.y * w.f[1][k],
+                            1 => -f.y * w.f[0][k] + f.x * w.f[1][k],
+                            _ => w.f[2][k],
+                        })
+                        .collect();
+                    lines.push(Line {
+                        opacity: *opacity,
+                        width: *width,
+                        ..c.line(t, &y)
+                    });
+                }
+            }
+            panels.push(Panel {
+                title: format!("{base}{sides}: F {name}"),
+                x_label: c.align.axis_label().into(),
+                y_label: "force (N)".into(),
+                lines,
+                vlines: c.seat_off_lines(),
+                ..Panel::default()
+            });
+        }
+    }
+    let mut legend = c.legend();
+    legend.push(LegendEntry {
+        text: "right: solid, left: pale".into(),
+        colour: RGBColor(90, 90, 90),
+        line: true,
+    });
     Ok(Figure {
         id: "fig-forces".into(),
-        caption: format!(
-            "Joint force components (parent on child) at the axial joints and the {} side (the side whose foot carries more plate load), in the subject's axes: forward, lateral (left, the hip line), vertical.",
-            if drop == "_l" { "right" } else { "left" }
-        ),
+        caption: "Joint force components (parent on child) at every joint, in the subject's axes: forward, lateral (towards the subject's left, along the hip line), vertical. Bilateral joints: right side solid, left side pale.".into(),
         svg: svg::panels(
             "fig-forces-svg",
             "Joint forces",
             &panels,
             3,
             (360, 210),
-            &c.legend(),
+            &legend,
         )?,
     })
 }
