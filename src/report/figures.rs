@@ -599,17 +599,27 @@ pub fn torques(c: &Context) -> Result<Figure, String> {
 pub fn forces(c: &Context) -> Result<Figure, String> {
     // One row per joint; the two sides of a bilateral joint share its panels (right
     // solid, left pale), so every joint is shown without doubling the figure.
-    let all = joints(c);
-    let mut rows: Vec<(String, Vec<(String, f64, u32)>)> = Vec::new();
-    for j in &all {
+    /// A joint drawn in a row of panels, with its line style.
+    struct Member {
+        joint: String,
+        opacity: f64,
+        width: u32,
+    }
+    let mut rows: Vec<(String, Vec<Member>)> = Vec::new();
+    for j in joints(c) {
         let (base, side) = match j.rsplit_once('_') {
             Some((b, s)) if s == "l" || s == "r" => (b.to_string(), s),
             _ => (j.clone(), ""),
         };
-        let style = if side == "l" { (0.4, 1) } else { (0.95, 2) };
+        let (opacity, width) = if side == "l" { (0.4, 1) } else { (0.95, 2) };
+        let m = Member {
+            joint: j.clone(),
+            opacity,
+            width,
+        };
         match rows.iter_mut().find(|(b, _)| *b == base) {
-            Some((_, v)) => v.push((j.clone(), style.0, style.1)),
-            None => rows.push((base, vec![(j.clone(), style.0, style.1)])),
+            Some((_, v)) => v.push(m),
+            None => rows.push((base, vec![m])),
         }
     }
     let mut panels = Vec::new();
@@ -618,8 +628,8 @@ pub fn forces(c: &Context) -> Result<Figure, String> {
         for (name, comp) in [("forward", 0usize), ("lateral (left)", 1), ("vertical", 2)] {
             let mut lines = Vec::new();
             for t in c.trials {
-                for (j, opacity, width) in members {
-                    let Some(w) = t.data.wrench(j, "lab") else {
+                for m in members {
+                    let Some(w) = t.data.wrench(&m.joint, "lab") else {
                         continue;
                     };
                     let f = t.forward;
@@ -631,8 +641,8 @@ pub fn forces(c: &Context) -> Result<Figure, String> {
                         })
                         .collect();
                     lines.push(Line {
-                        opacity: *opacity,
-                        width: *width,
+                        opacity: m.opacity,
+                        width: m.width,
                         ..c.line(t, &y)
                     });
                 }
