@@ -115,7 +115,15 @@ fn write_session(dir: &Path) {
     .map(|s| s.to_string())
     .collect();
     let time: Vec<f64> = (0..FRAMES).map(|k| k as f64 / FS).collect();
-    biodyn::table::write_mot(&dir.join("grf.mot"), "grf", &time, &labels, &rows, false).unwrap();
+    biodyn::table::MotFile {
+        title: "grf",
+        time: &time,
+        labels: &labels,
+        rows: &rows,
+        in_degrees: false,
+    }
+    .write(&dir.join("grf.mot"))
+    .unwrap();
     std::fs::write(
         dir.join("session.toml"),
         "pipeline = \"pipe.toml\"\n[subject]\nid = \"B\"\nmass_kg = 75.0\nheight_m = 1.75\nsex = \"male\"\n[model]\nname = \"sts13\"\n[[trial]]\nfile = \"trial.c3d\"\ncondition = \"bench\"\nforces = \"grf.mot\"\n[[plate]]\nnumber = 1\nbody = \"foot_l\"\n",

@@ -238,17 +238,17 @@ pub fn run(args: IdArgs) -> Result<()> {
         t.write_parquet(&out.join(format!("{}.parquet", t.name)))?;
     }
     let (labels, rows) = loads_sto_columns(&model, &d);
-    crate::table::write_mot(
-        &sto,
-        &format!(
+    crate::table::MotFile {
+        title: &format!(
             "{stem} joint loads, parent axes (biodyn id, model {})",
             model.name()
         ),
-        &time,
-        &labels,
-        &rows,
-        false,
-    )?;
+        time: &time,
+        labels: &labels,
+        rows: &rows,
+        in_degrees: false,
+    }
+    .write(&sto)?;
     let peak_f = d
         .residual
         .iter()

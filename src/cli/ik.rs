@@ -20,7 +20,7 @@ use crate::pipeline::kinematics::{
     filter_coordinates, fit_summary, marker_weights, solve,
 };
 use crate::pipeline::markers::{filter_targets, marker_targets, residual_cutoff};
-use crate::table::write_mot;
+use crate::table::MotFile;
 
 /// Fit a multibody model to every frame of a marker recording (C3D, TRC or marker
 /// CSV): per-frame least squares warm-started from the previous frame. Writes the
@@ -233,14 +233,14 @@ pub fn run(args: IkArgs) -> Result<()> {
     marker_fit.write_csv(&files[1])?;
     marker_fit.write_parquet(&files[5])?;
     let (labels, rows) = mot_columns(&model, &traj);
-    write_mot(
-        &files[2],
-        &format!("{stem} (biodyn ik, model {})", model.name()),
-        &time,
-        &labels,
-        &rows,
-        true,
-    )?;
+    MotFile {
+        title: &format!("{stem} (biodyn ik, model {})", model.name()),
+        time: &time,
+        labels: &labels,
+        rows: &rows,
+        in_degrees: true,
+    }
+    .write(&files[2])?;
     let q = traj.quality();
     let finite = |v: &[f64]| {
         v.iter()

@@ -502,16 +502,15 @@ fn write_trial(plan: &Plan, t: &PlannedTrial, r: &TrialResult) -> Result<(), Pip
                         let Some(f) = r.opensim.get(i - 2 * r.tables.len()) else {
                             break;
                         };
+                        let mot = crate::table::MotFile {
+                            title: &f.title,
+                            time: &r.time,
+                            labels: &f.labels,
+                            rows: &f.rows,
+                            in_degrees: f.in_degrees,
+                        };
                         record(write_in_folder(&partial.join(&f.name), |file, p| {
-                            crate::table::write_mot_to(
-                                file,
-                                p,
-                                &f.title,
-                                &r.time,
-                                &f.labels,
-                                &f.rows,
-                                f.in_degrees,
-                            )
+                            mot.write_to(file, p)
                         }));
                         continue;
                     };

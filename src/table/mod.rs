@@ -4,7 +4,7 @@
 //! observation, entity columns first (`subject, trial, condition, frame, time_s`, then
 //! e.g. `joint, dof`), value columns after, as in `DESIGN.md` §6. Writers never leave a
 //! half-written file that looks complete: they write `NAME.partial` and rename it into
-//! place only after the last byte is flushed. [`write_mot`] writes OpenSim's `.mot`.
+//! place only after the last byte is flushed. [`MotFile`] writes OpenSim's `.mot`/`.sto`.
 //!
 //! CSV and Parquet carry the same schema: same column names in the same order, `F64` as
 //! Float64, `I64` as Int64, `Str` as UTF-8 strings. They differ in one way only: CSV writes a
@@ -508,70 +508,78 @@ pub fn atomic_write(
     }
 }
 
-/// Write an OpenSim `.mot` (storage) file: a time column (6 decimals) and one column
-/// per label (shortest round-trip form). `rows[k][c]` is column `c` at time `time[k]`;
-/// NaN written as `nan`.
-pub fn write_mot(
-    path: &Path,
-    name: &str,
-    time: &[f64],
-    labels: &[String],
-    rows: &[Vec<f64>],
-    in_degrees: bool,
-) -> Result<(), TableError> {
-    atomic_write(path, |f| {
-        write_mot_to(f, path, name, time, labels, rows, in_degrees)
-    })
+/// An OpenSim storage file (`.mot`, `.sto`) to write: a time column (6 decimals) and
+/// one column per label (shortest round-trip form). `rows[k][c]` is column `c` at time
+/// `time[k]`; NaN written as `nan`.
+#[derive(Debug, Clone, Copy)]
+pub struct MotFile<'a> {
+    /// Header title (first line).
+    pub title: &'a str,
+    /// Time of each row (s).
+    pub time: &'a [f64],
+    /// Column labels after `time`.
+    pub labels: &'a [String],
+    /// One row per time.
+    pub rows: &'a [Vec<f64>],
+    /// Angles in degrees (`inDegrees=yes`).
+    pub in_degrees: bool,
 }
 
-/// [`write_mot`] into an open file (no temporary file, no sync: for outputs inside a
-/// folder that is itself renamed into place when complete). `path` names it in errors.
-pub fn write_mot_to(
-    f: &mut std::fs::File,
-    path: &Path,
-    name: &str,
-    time: &[f64],
-    labels: &[String],
-    rows: &[Vec<f64>],
-    in_degrees: bool,
-) -> Result<(), TableError> {
-    use std::fmt::Write as _;
-    let io = |source| TableError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let width = rows.first().map_or(0, Vec::len) + 1;
-    let mut s = String::with_capacity(64 + time.len() * width * 14);
-    // Writing into a String cannot fail.
-    let _ = write!(
-        s,
-        "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees={}\nendheader\ntime",
-        time.len(),
-        labels.len() + 1,
-        if in_degrees { "yes" } else { "no" }
-    );
-    for l in labels {
-        s.push('\t');
-        s.push_str(l);
+impl MotFile<'_> {
+    /// Write to `path` atomically (temporary file, sync, rename).
+    pub fn write(&self, path: &Path) -> Result<(), TableError> {
+        atomic_write(path, |f| self.write_to(f, path))
     }
-    s.push('\n');
-    // Shortest round-trip values (zmij): exact, and several times faster than fixed precision.
-    let mut fbuf = zmij::Buffer::new();
-    for (k, t) in time.iter().enumerate() {
-        let _ = write!(s, "{t:.6}");
-        for v in &rows[k] {
+
+    /// Write into an open file (no temporary file, no sync: for outputs inside a
+    /// folder that is itself renamed into place when complete). `path` names it in
+    /// errors.
+    pub fn write_to(&self, f: &mut std::fs::File, path: &Path) -> Result<(), TableError> {
+        let MotFile {
+            title: name,
+            time,
+            labels,
+            rows,
+            in_degrees,
+        } = *self;
+        use std::fmt::Write as _;
+        let io = |source| TableError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let width = rows.first().map_or(0, Vec::len) + 1;
+        let mut s = String::with_capacity(64 + time.len() * width * 14);
+        // Writing into a String cannot fail.
+        let _ = write!(
+            s,
+            "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees={}\nendheader\ntime",
+            time.len(),
+            labels.len() + 1,
+            if in_degrees { "yes" } else { "no" }
+        );
+        for l in labels {
             s.push('\t');
-            s.push_str(if v.is_finite() {
-                fbuf.format_finite(*v)
-            } else if v.is_nan() {
-                "nan"
-            } else if *v > 0.0 {
-                "inf"
-            } else {
-                "-inf"
-            });
+            s.push_str(l);
         }
         s.push('\n');
+        // Shortest round-trip values (zmij): exact, and several times faster than fixed precision.
+        let mut fbuf = zmij::Buffer::new();
+        for (k, t) in time.iter().enumerate() {
+            let _ = write!(s, "{t:.6}");
+            for v in &rows[k] {
+                s.push('\t');
+                s.push_str(if v.is_finite() {
+                    fbuf.format_finite(*v)
+                } else if v.is_nan() {
+                    "nan"
+                } else if *v > 0.0 {
+                    "inf"
+                } else {
+                    "-inf"
+                });
+            }
+            s.push('\n');
+        }
+        f.write_all(s.as_bytes()).map_err(io)
     }
-    f.write_all(s.as_bytes()).map_err(io)
 }
