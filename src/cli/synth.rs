@@ -359,9 +359,9 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
            whole-body COM speed first reaches {pct} % of its peak), `Seat-off` (seat force reaches \
            zero; a frame time), `Standing` (the COM speed falls below {pct} % of its peak and stays \
            below), `Movement end` (every segment at its standing posture). The movement starts and \
-           ends with zero acceleration, so its first and last 0.1–0.3 s move the body by less than \
-           a millimetre; the rise is therefore timed by the COM-speed convention, on the noise-free \
-           COM (the rule `biodyn report sts` applies to the measured one, `[phases] \
+           ends with zero acceleration, so the COM moves less than 3 mm in its first and last 0.1 s \
+           and about 2 mm between `Standing` and `Movement end`: the rise is therefore timed by the \
+           COM-speed convention, on the noise-free COM (the rule `biodyn report sts` applies to the measured one, `[phases] \
            rise_com_speed_fraction`).\n\
          - Storage: {storage}.\n\n",
         a.noise_mm,

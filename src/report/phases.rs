@@ -3,16 +3,17 @@
 //! of the pipeline's `[phases]` section. Rules (`docs/methods/report.md`):
 //!
 //! * **rise anchor** — the frame of the largest upward COM velocity `v_z` (a trial may
-//!   also hold a sit-down; the rise is the movement that lifts the COM); the rise
-//!   peak is the largest COM speed of the movement around it (between the quiet runs,
-//!   speed below `quiet_com_speed_m_s` for `min_phase_s`, on either side);
+//!   also hold a sit-down or a walk; the rise is the movement that lifts the COM); the
+//!   rise peak is the top of the COM-speed hump the anchor is on ([`climb_to_peak`]);
 //! * **rise onset** and **standing reached** — where the COM speed reaches, and
 //!   finally falls below, `rise_com_speed_fraction` (5 %) of the rise peak: the ends
-//!   of the stretch at or above that level around the peak, dips shorter than
-//!   `min_phase_s` bridged, interpolated between frames ([`level_span`]). A movement
-//!   from and to rest with continuous acceleration has no visible first or last
-//!   instant; the relative level is the convention the synthetic generator times its
-//!   `Rise onset` and `Standing` events by;
+//!   of the stretch at or above that level around the anchor, dips shorter than
+//!   `min_phase_s` bridged, interpolated between frames ([`level_span`]); if the rise
+//!   pauses longer before that stretch while seat-off comes earlier, the onset is that
+//!   of the stretch at or before seat-off. A movement from and to rest with continuous
+//!   acceleration has no visible first or last instant; the relative level is the
+//!   convention the synthetic generator times its `Rise onset` and `Standing` events
+//!   by. NaN gaps of up to 0.25 s in the speed (unsolved frames) are interpolated;
 //! * **seat-off** — the sustained downward crossing of `seat_off_fz_n` by the seat load
 //!   nearest the anchor (loaded for `min_phase_s` before, unloaded for `min_phase_s`
 //!   after), refined to the unloading instant by a hinge fit `S = b + c (t₀ − t)₊`
@@ -28,7 +29,7 @@
 //! outside the recording leaves the phases next to it undetected, with the reason.
 
 use crate::pipeline::config::PhaseStage;
-use crate::signal::level_span;
+use crate::signal::{LevelSpan, climb_to_peak, level_span};
 
 use super::data::TrialData;
 
@@ -287,6 +288,33 @@ fn unloading_fit(pts: &[(f64, f64)], lo: f64, hi: f64) -> Option<f64> {
     best.map(|(_, t0)| t0)
 }
 
+/// `x` with interior NaN runs of at most `max_len` samples filled by linear
+/// interpolation between their finite neighbours, and the number of samples filled.
+fn fill_short_gaps(x: &[f64], max_len: usize) -> (Vec<f64>, usize) {
+    let mut y = x.to_vec();
+    let mut filled = 0;
+    let mut k = 0;
+    while k < y.len() {
+        if y[k].is_finite() {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < y.len() && !y[k].is_finite() {
+            k += 1;
+        }
+        if start > 0 && k < y.len() && k - start <= max_len {
+            let (a, b) = (y[start - 1], y[k]);
+            let len = (k - start + 1) as f64;
+            for (i, v) in y[start..k].iter_mut().enumerate() {
+                *v = a + (b - a) * (i + 1) as f64 / len;
+            }
+            filled += k - start;
+        }
+    }
+    (y, filled)
+}
+
 /// Running median over 5 frames (3 at the ends, NaN ignored).
 fn running_median5(x: &[f64]) -> Vec<f64> {
     let n = x.len();
@@ -315,13 +343,16 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     };
     let min_n = ((p.min_phase_s / dt).round() as usize).max(1);
     let vq = p.quiet_com_speed_m_s;
-    let speed = t.com.speed();
     let mut notes = Vec::new();
-    let quiet = |k: usize| speed[k].is_finite() && speed[k] < vq;
-    let quiet_runs: Vec<(usize, usize)> = runs(n, quiet)
-        .into_iter()
-        .filter(|(a, b)| b + 1 - a >= min_n)
-        .collect();
+    // Unsolved IK frames leave NaN velocities; a short gap must not end the rise, so
+    // the rules see the speed interpolated across gaps of up to 0.25 s.
+    let max_gap = ((0.25 / dt).round() as usize).max(1);
+    let (speed, filled) = fill_short_gaps(&t.com.speed(), max_gap);
+    if filled > 0 {
+        notes.push(format!(
+            "COM speed missing in {filled} frame(s) (unsolved frames): interpolated across gaps of up to 0.25 s for the phase rules"
+        ));
+    }
     // Rise anchor: largest upward COM velocity.
     let anchor = (0..n)
         .filter(|&k| t.com.v[2][k].is_finite())
@@ -351,29 +382,17 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         ));
         return undetected(n, speed, feet_load, notes);
     }
-    // The rise: the stretch around the fastest frame of the movement that holds the
-    // anchor (between the quiet runs around it) where the COM speed is at least
-    // `rise_com_speed_fraction` of that peak. Its ends are the onset and standing
-    // reached: the movement starts and ends with continuous acceleration, so its
-    // first and last tenths of a second are below any recording's noise, and a level
-    // relative to the peak times it the same way on every recording (and on the
-    // generator's noise-free COM, `synth::RISE_SPEED_FRACTION`).
-    let lo = quiet_runs
-        .iter()
-        .rev()
-        .find(|(_, b)| *b < anchor)
-        .map_or(0, |(_, b)| b + 1);
-    let hi = quiet_runs
-        .iter()
-        .find(|(a, _)| *a > anchor)
-        .map_or(n - 1, |(a, _)| a - 1);
-    let peak = (lo..=hi)
-        .filter(|&k| speed[k].is_finite())
-        .max_by(|&a, &b| speed[a].total_cmp(&speed[b]))
-        .unwrap_or(anchor);
+    // The rise: the stretch around the anchor where the COM speed is at least
+    // `rise_com_speed_fraction` of the top of the speed hump the anchor is on. Its
+    // ends are the onset and standing reached: the movement starts and ends with
+    // continuous acceleration, so its first and last tenths of a second are below any
+    // recording's noise, and a level relative to the peak times it the same way on
+    // every recording (and on the generator's noise-free COM,
+    // `synth::RISE_SPEED_FRACTION`).
+    let peak = climb_to_peak(&speed, anchor);
     let frac = p.rise_com_speed_fraction;
     let level = frac * speed[peak];
-    let span = level_span(time, &speed, peak, level, min_n);
+    let span = level_span(time, &speed, anchor, level, min_n);
     let pct = 100.0 * frac;
     let rule_level = format!(
         "COM speed at {pct} % of its rise peak ({:.3} m/s), i.e. {level:.3} m/s",
@@ -383,13 +402,6 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         time_s,
         rule: format!(
             "{rule_level}: the speed falls below it and stays below for ≥ {} s",
-            p.min_phase_s
-        ),
-    });
-    let onset = span.and_then(|s| s.start).map(|time_s| Boundary {
-        time_s,
-        rule: format!(
-            "{rule_level}: the speed reaches it after ≥ {} s below",
             p.min_phase_s
         ),
     });
@@ -411,14 +423,6 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
             }
             None => time[n - 1],
         },
-        _ => f64::NAN,
-    };
-    let seated_start_s = match (&onset, span) {
-        (Some(_), Some(sp)) => moving_runs
-            .iter()
-            .rev()
-            .find(|(_, b)| *b + 1 < sp.first)
-            .map_or(time[0], |&(_, b)| time[b + 1]),
         _ => f64::NAN,
     };
     // The standing frames (for the seat-load estimate's body weight).
@@ -536,6 +540,45 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
             }
         }
     }
+    // Rise onset: the start of the rise's stretch, or, when the rise pauses (speed
+    // below the level for ≥ min_phase_s) before the anchor's stretch while still on
+    // the seat, the start of the stretch at or before seat-off: transient 1 ends at
+    // seat-off, so the rise has begun by then.
+    let mut onset_span = span;
+    if let (Some(sp), Some(so)) = (span, &seat_off) {
+        let k_so = time.partition_point(|&x| x <= so.time_s).saturating_sub(1);
+        if k_so < sp.first
+            && let Some(j) = (0..=k_so).rev().find(|&j| speed[j] >= level)
+            && let Some(before) = level_span(time, &speed, j, level, min_n)
+        {
+            notes.push(format!(
+                "the rise pauses: COM speed below {level:.3} m/s from {:.2} to {:.2} s, after seat-off at {:.2} s; the onset is that of the movement before the pause",
+                time[before.last],
+                time[sp.first],
+                so.time_s
+            ));
+            onset_span = Some(LevelSpan {
+                first: before.first,
+                start: before.start,
+                ..sp
+            });
+        }
+    }
+    let onset = onset_span.and_then(|s| s.start).map(|time_s| Boundary {
+        time_s,
+        rule: format!(
+            "{rule_level}: the speed reaches it after ≥ {} s below",
+            p.min_phase_s
+        ),
+    });
+    let seated_start_s = match (&onset, onset_span) {
+        (Some(_), Some(sp)) => moving_runs
+            .iter()
+            .rev()
+            .find(|(_, b)| *b + 1 < sp.first)
+            .map_or(time[0], |&(_, b)| time[b + 1]),
+        _ => f64::NAN,
+    };
     if onset.is_none() {
         notes.push(format!(
             "no initial seated equilibrium in the recording (COM speed not below {pct} % of its rise peak for {} s before the rise): the recording starts during the movement",
@@ -899,6 +942,56 @@ mod tests {
         let d = (p.seat_off.as_ref().expect("seat-off found").time_s - so) * 100.0;
         eprintln!("seat-off with a 60 N spike: {d:+.2} frames");
         assert!(d.abs() <= 2.0, "{d:+.2} frames; {:?}", p.notes);
+    }
+
+    #[test]
+    fn a_missing_frame_a_pause_or_a_walk_off_keep_the_onset() {
+        let d = |b: &Option<Boundary>, truth: f64| (b.as_ref().unwrap().time_s - truth) * 100.0;
+        // One unsolved frame (NaN velocity) between onset and the peak.
+        let (mut t, [onset, so, standing]) = synthetic(2.7);
+        let k = ((onset + 0.3) * 100.0) as usize;
+        for c in 0..3 {
+            t.com.v[c][k] = f64::NAN;
+        }
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
+        assert!(d(&p.standing, standing).abs() <= 2.0);
+        assert!(p.notes.iter().any(|n| n.contains("interpolated")));
+        // A 0.3 s pause after seat-off (the subject stops half-way up): the onset
+        // stays before seat-off, the pause is noted.
+        let (mut t, _) = synthetic(2.7);
+        let (a, b) = (
+            ((so + 0.15) * 100.0) as usize,
+            ((so + 0.45) * 100.0) as usize,
+        );
+        for c in 0..3 {
+            t.com.v[c][a..b].fill(0.0);
+        }
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
+        assert!(d(&p.standing, standing).abs() <= 2.0);
+        assert!(
+            p.notes.iter().any(|n| n.contains("pauses")),
+            "{:?}",
+            p.notes
+        );
+        for ph in Phase::ALL {
+            assert_eq!(p.span(ph).status, Status::Complete, "{ph:?}");
+        }
+        // Standing up and walking off without standing still (sway at 0.06 m/s, then
+        // a 1.4 m/s walk): the onset is kept, standing is not reached.
+        let (mut t, _) = synthetic(2.7);
+        let k0 = ((standing - 0.3) * 100.0) as usize;
+        for k in k0..t.n_frames() {
+            let u = ((k - k0) as f64 / 100.0 - 0.8).clamp(0.0, 1.0);
+            let hump = (std::f64::consts::PI * u).sin().powi(2);
+            t.com.v[0][k] = t.com.v[0][k].max(0.06) + 1.34 * hump;
+        }
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
+        assert!(p.standing.is_none(), "{:?}", p.standing);
+        assert_eq!(p.span(Phase::Transient1).status, Status::Complete);
+        assert_eq!(p.span(Phase::Seated).status, Status::Complete);
     }
 
     #[test]

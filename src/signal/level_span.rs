@@ -12,9 +12,9 @@
 /// Where the stretch above a level starts and ends.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LevelSpan {
-    /// First and last sample of the stretch (inclusive).
+    /// First sample of the stretch (inclusive).
     pub first: usize,
-    /// Last sample of the stretch.
+    /// Last sample of the stretch (inclusive).
     pub last: usize,
     /// Upward crossing before `first`, interpolated linearly (time units of the
     /// input); `None` when no sustained stretch below the level precedes it (the record
@@ -105,6 +105,26 @@ pub fn level_span(
     })
 }
 
+/// The local maximum of `x` reached from sample `start` by stepping to the larger
+/// neighbour while it is larger (NaN neighbours are not taken): the peak of the hump
+/// that `start` is on, whatever larger humps lie elsewhere in the record.
+pub fn climb_to_peak(x: &[f64], start: usize) -> usize {
+    let n = x.len();
+    let mut k = start.min(n.saturating_sub(1));
+    loop {
+        let here = x.get(k).copied().unwrap_or(f64::NAN);
+        let left = if k > 0 { x[k - 1] } else { f64::NAN };
+        let right = x.get(k + 1).copied().unwrap_or(f64::NAN);
+        if right > here && !(left > right) {
+            k += 1;
+        } else if left > here {
+            k -= 1;
+        } else {
+            return k;
+        }
+    }
+}
+
 /// Time at which the straight line through samples `a` and `b` (adjacent, one on each
 /// side of `level`) crosses it.
 fn crossing(time: &[f64], x: &[f64], a: usize, b: usize, level: f64) -> f64 {
@@ -148,5 +168,39 @@ mod tests {
         assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().start, None);
         // The peak must be at the level.
         assert!(level_span(&time, &x, 5, 0.25, 3).is_none());
+    }
+
+    #[test]
+    fn after_the_peak_short_dips_are_bridged_and_a_nan_leaves_the_end_open() {
+        let time: Vec<f64> = (0..41).map(|k| k as f64 * 0.1).collect();
+        let tri: Vec<f64> = time
+            .iter()
+            .map(|&t| (1.0 - (t - 2.0).abs()).max(0.0))
+            .collect();
+        let mut x = tri.clone();
+        x[22] = 0.0;
+        x[23] = 0.0;
+        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().last, 27);
+        x[21] = 0.0;
+        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        assert_eq!(s.last, 20);
+        assert!((s.end.unwrap() - (2.0 + 0.1 * 0.75)).abs() < 1e-12);
+        let mut x = tri;
+        x[30] = f64::NAN;
+        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        assert_eq!((s.last, s.end), (27, None));
+    }
+
+    #[test]
+    fn climbing_finds_the_top_of_the_hump_it_starts_on() {
+        // Two humps: 0.5 at sample 3 and 1.0 at sample 9.
+        let x = [0.0, 0.2, 0.4, 0.5, 0.3, 0.1, 0.4, 0.7, 0.9, 1.0, 0.6, 0.0];
+        assert_eq!(climb_to_peak(&x, 1), 3);
+        assert_eq!(climb_to_peak(&x, 4), 3);
+        assert_eq!(climb_to_peak(&x, 6), 9);
+        assert_eq!(climb_to_peak(&x, 11), 9);
+        assert_eq!(climb_to_peak(&x, 5), 9); // from a valley, towards the larger neighbour
+        assert_eq!(climb_to_peak(&[f64::NAN, 1.0, f64::NAN], 1), 1);
+        assert_eq!(climb_to_peak(&[], 3), 0);
     }
 }

@@ -64,7 +64,7 @@ pub use derivative::{
     first_derivative, first_derivative_columns, first_derivative_into, second_derivative,
     second_derivative_columns, second_derivative_into,
 };
-pub use level_span::{LevelSpan, level_span};
+pub use level_span::{LevelSpan, climb_to_peak, level_span};
 pub use residual::{ResidualAnalysis, ResidualConfig, residual_analysis};
 pub use runs::finite_runs;
 pub use spline::{SmoothingSpline, SplineFit, SplineSmoothing, spline_lambda_for_cutoff};

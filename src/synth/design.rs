@@ -194,8 +194,9 @@ pub struct MovementTimes {
 /// Event times of a trial (s from the first frame), as written to the C3D file.
 ///
 /// The movement starts and ends with zero acceleration (minimum-jerk-like knots), so
-/// its very first and last 0.1–0.3 s move the body by less than a millimetre: no
-/// recording can time [`MovementTimes::start_s`] or `end_s` to a frame. The phase
+/// the COM moves less than 3 mm in its first and last 0.1 s (about 2 mm from
+/// `standing_s` to `movement_end_s`): no recording can time [`MovementTimes::start_s`]
+/// or `end_s` to a frame. The phase
 /// events are therefore timed on the noise-free COM speed by the convention of
 /// [`RISE_SPEED_FRACTION`].
 #[derive(Debug, Clone, Copy, PartialEq)]

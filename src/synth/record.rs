@@ -15,7 +15,7 @@ use super::sts::{PlateTruth, StsSpec, SynthTrial};
 use crate::dynamics::{ExternalWrench, center_of_mass, rnea, root_residual_world};
 use crate::kinematics::{forward_kinematics, frame_position_world};
 use crate::model::{Data, FrameKind, Model};
-use crate::signal::level_span;
+use crate::signal::{climb_to_peak, level_span};
 use crate::spatial::Force;
 
 /// Seat load over time: `s₀ m g` while seated, `s₀ m g (1 − u²)` from rise onset
@@ -262,12 +262,21 @@ fn phase_events(
     time: &[f64],
     com_v: &[Vector3<f64>],
 ) -> Result<StsEvents, SynthError> {
+    // As `report::phases`: anchored at the largest upward COM velocity, the level a
+    // fraction of the top of the speed hump the anchor is on.
     let speed: Vec<f64> = com_v.iter().map(|v| v.norm()).collect();
-    let peak = (0..speed.len())
-        .max_by(|&a, &b| speed[a].total_cmp(&speed[b]))
+    let anchor = (0..com_v.len())
+        .max_by(|&a, &b| com_v[a].z.total_cmp(&com_v[b].z))
         .unwrap_or(0);
+    let peak = climb_to_peak(&speed, anchor);
     let quiet = ((RISE_QUIET_S * spec.marker_rate_hz).round() as usize).max(1);
-    let span = level_span(time, &speed, peak, RISE_SPEED_FRACTION * speed[peak], quiet);
+    let span = level_span(
+        time,
+        &speed,
+        anchor,
+        RISE_SPEED_FRACTION * speed[peak],
+        quiet,
+    );
     match span.and_then(|s| Some((s.start?, s.end?))) {
         Some((on, st)) => Ok(StsEvents {
             movement_start_s: m.start_s,

@@ -435,6 +435,14 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             (mean - sm).abs() < 1e-6 * sm && (max - sx).abs() < 1e-6 * sx,
             "{name}: GRE from marker_fit mean {mean} max {max}, summary {sm} {sx}"
         );
+        // The report's own curve (the figure's data) is the same.
+        let curve = biodyn::report::data::TrialData::load(&dir)
+            .unwrap()
+            .global_relative_error_pct();
+        assert_eq!(curve.len(), n);
+        for (k, (a, b)) in curve.iter().zip(&gre).enumerate() {
+            assert!((a - b).abs() < 1e-9 * b, "{name} frame {k}: {a} vs {b}");
+        }
     }
     eprintln!(
         "phase boundaries: worst {worst:.2} frames\n{}",
