@@ -109,7 +109,7 @@ pub fn run(args: IkArgs) -> Result<()> {
     let cutoff = match args.cutoff {
         Cutoff::Hz(f) => f,
         Cutoff::Auto => {
-            let (fc, per) = residual_cutoff(&targets);
+            let (fc, per) = residual_cutoff(&targets, args.end_padding.into());
             eprintln!(
                 "residual analysis (Winter): median cut-off {fc:.2} Hz over {per} marker coordinates"
             );

@@ -36,16 +36,11 @@ pub fn lowpass(
     Ok(match padding {
         EndPaddingSetting::Odd => f,
         EndPaddingSetting::Trend => {
-            let window = (rate_hz / cutoff_hz).round().max(1.0) as usize;
             let degree = match signal {
-                Signal::Motion if window >= 8 => 2,
-                _ => 1,
+                Signal::Motion => 2,
+                Signal::Load => 1,
             };
-            f.with_padding(EndPadding::Trend {
-                degree,
-                window,
-                len: 2 * window,
-            })
+            f.with_padding(EndPadding::trend_for_cutoff(degree, cutoff_hz, rate_hz))
         }
     })
 }

@@ -223,7 +223,15 @@ pub fn filter_targets(
 /// Median of Winter's residual-analysis cut-off over every target coordinate (longest
 /// gap-free run of each, ≥ 64 samples): `(cut-off Hz, coordinates used)`. Falls back
 /// to 6 Hz when no coordinate qualifies.
-pub fn residual_cutoff(t: &MarkerTargets) -> (f64, usize) {
+pub fn residual_cutoff(t: &MarkerTargets, padding: EndPaddingSetting) -> (f64, usize) {
+    let cfg = ResidualConfig {
+        trend_degree: match padding {
+            EndPaddingSetting::Odd => None,
+            // Marker positions: the parabola of `filter::Signal::Motion`.
+            EndPaddingSetting::Trend => Some(2),
+        },
+        ..ResidualConfig::default()
+    };
     let (n, m) = (t.n_frames, t.n_markers());
     let mut found = Vec::new();
     let mut x = vec![0.0; n];
@@ -238,11 +246,8 @@ pub fn residual_cutoff(t: &MarkerTargets) -> (f64, usize) {
             if run.len() < 64 {
                 continue;
             }
-            if let Ok(r) = residual_analysis(
-                &x[run.start..run.start + run.len()],
-                t.rate_hz,
-                &ResidualConfig::default(),
-            ) && r.cutoff_hz.is_finite()
+            if let Ok(r) = residual_analysis(&x[run.start..run.start + run.len()], t.rate_hz, &cfg)
+                && r.cutoff_hz.is_finite()
             {
                 found.push(r.cutoff_hz);
             }

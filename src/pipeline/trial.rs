@@ -121,7 +121,7 @@ pub fn process_trial(
     let (marker_cutoff, rule) = match cfg.markers.cutoff_hz {
         CutoffSetting::Hz(f) => (f, "given".to_string()),
         CutoffSetting::Word(_) => {
-            let (fc, used) = residual_cutoff(&targets);
+            let (fc, used) = residual_cutoff(&targets, cfg.markers.end_padding);
             (
                 fc,
                 format!("residual analysis (Winter), median over {used} coordinates"),

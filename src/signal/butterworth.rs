@@ -132,6 +132,25 @@ pub enum EndPadding {
     },
 }
 
+impl EndPadding {
+    /// The trend extension sized to a cut-off: the trend fitted to one cut-off period
+    /// (`rate/cutoff` samples) at each end and the extension two periods long. A
+    /// parabola (`degree` 2) becomes a line when the period is shorter than 8 samples,
+    /// where it would follow the noise.
+    pub fn trend_for_cutoff(degree: usize, cutoff_hz: f64, rate_hz: f64) -> EndPadding {
+        let window = (rate_hz / cutoff_hz).round().max(1.0) as usize;
+        EndPadding::Trend {
+            degree: if window >= 8 {
+                degree.min(2)
+            } else {
+                degree.min(1)
+            },
+            window,
+            len: 2 * window,
+        }
+    }
+}
+
 /// Scratch memory for filtering, reusable across channels and filters. It grows to the
 /// longest (run + 2·padding) seen and is never shrunk.
 #[derive(Debug, Clone, Default)]

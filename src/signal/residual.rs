@@ -10,8 +10,8 @@
 //! noise kept out.
 
 use super::{
-    Butterworth, ButterworthSpec, CutoffConvention, FilterKind, FilterWorkspace, ShortRunPolicy,
-    SignalError, check_fs,
+    Butterworth, ButterworthSpec, CutoffConvention, EndPadding, FilterKind, FilterWorkspace,
+    ShortRunPolicy, SignalError, check_fs,
 };
 
 /// Grid, fit region and filter used by [`residual_analysis`].
@@ -34,6 +34,11 @@ pub struct ResidualConfig {
     pub fit_from_hz: Option<f64>,
     /// Noise region upper end (Hz); `None` = the highest trial cut-off.
     pub fit_to_hz: Option<f64>,
+    /// End extension of the trial filters: `None` = SciPy's odd extension (default);
+    /// `Some(degree)` = [`EndPadding::trend_for_cutoff`] of that degree at each trial
+    /// cut-off, as the filter that will be applied with the result (otherwise the odd
+    /// extension's end distortion adds to the residual at every cut-off).
+    pub trend_degree: Option<usize>,
 }
 
 impl Default for ResidualConfig {
@@ -46,6 +51,7 @@ impl Default for ResidualConfig {
             step_hz: 0.25,
             fit_from_hz: None,
             fit_to_hz: None,
+            trend_degree: None,
         }
     }
 }
@@ -109,7 +115,10 @@ pub fn residual_analysis(
         convention: cfg.convention,
     };
     for &fc in &cutoffs_hz {
-        let filter = Butterworth::new(spec_at(fc), fs)?;
+        let mut filter = Butterworth::new(spec_at(fc), fs)?;
+        if let Some(d) = cfg.trend_degree {
+            filter = filter.with_padding(EndPadding::trend_for_cutoff(d, fc, fs));
+        }
         filter.filtfilt_gaps_into(x, &mut y, &mut ws, ShortRunPolicy::SetNan)?;
         let (mut ss, mut n) = (0.0, 0usize);
         for (a, b) in x.iter().zip(&y) {

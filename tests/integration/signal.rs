@@ -963,3 +963,65 @@ fn trend_padding_of_loads_does_not_overshoot_a_step_near_the_end() {
         }
     }
 }
+
+/// A record that starts and ends mid-movement (a marker on a body that keeps
+/// accelerating: a parabola plus the sines of the theory test, 5 s at 100 Hz, 1 mm
+/// noise). The odd extension reflects the parabola's curvature at the ends, and that
+/// end distortion adds to the residual at every trial cut-off; the trend extension
+/// continues the parabola, so the residual curve and the chosen cut-off are those of
+/// the same signal without the trend.
+#[test]
+fn residual_analysis_with_the_trend_extension_ignores_a_movement_through_the_ends() {
+    let fs = 100.0;
+    let n = 500;
+    let sigma = 1e-3;
+    let comps = [(1.0, 0.05, 0.0), (3.0, 0.02, 0.7)];
+    let signal = |with_trend: bool, seed: u64| -> Vec<f64> {
+        let mut rng = StdRng::seed_from_u64(seed);
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let trend = if with_trend {
+                    0.2 * (t - 2.0).powi(2)
+                } else {
+                    0.0
+                };
+                comps
+                    .iter()
+                    .map(|(f, a, p)| a * (2.0 * PI * f * t + p).sin())
+                    .sum::<f64>()
+                    + trend
+                    + sigma * gaussian(&mut rng)
+            })
+            .collect()
+    };
+    let odd = ResidualConfig::default();
+    let trend = ResidualConfig {
+        trend_degree: Some(2),
+        ..ResidualConfig::default()
+    };
+    let (mut dev_odd, mut dev_trend) = (0.0f64, 0.0f64);
+    for seed in 1..=10u64 {
+        let base = residual_analysis(&signal(false, seed), fs, &trend).unwrap();
+        let with_odd = residual_analysis(&signal(true, seed), fs, &odd).unwrap();
+        let with_trend = residual_analysis(&signal(true, seed), fs, &trend).unwrap();
+        eprintln!(
+            "seed {seed}: cut-off without trend {:.3} Hz; with it, odd {:.3} Hz, trend {:.3} Hz; residual at 6 Hz {:.3} / {:.3} / {:.3} mm",
+            base.cutoff_hz,
+            with_odd.cutoff_hz,
+            with_trend.cutoff_hz,
+            1e3 * base.residuals[22],
+            1e3 * with_odd.residuals[22],
+            1e3 * with_trend.residuals[22]
+        );
+        dev_odd = dev_odd.max((with_odd.cutoff_hz - base.cutoff_hz).abs());
+        dev_trend = dev_trend.max((with_trend.cutoff_hz - base.cutoff_hz).abs());
+    }
+    eprintln!("largest cut-off shift from the trend: odd {dev_odd:.3} Hz, trend {dev_trend:.3} Hz");
+    // Measured: odd 0.161 Hz, trend 0.002 Hz.
+    assert!(dev_trend < 0.01, "trend extension: {dev_trend} Hz");
+    assert!(
+        dev_odd > 0.1,
+        "the case must discriminate: odd {dev_odd} Hz"
+    );
+}
