@@ -357,8 +357,8 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
            mean over a frame is exactly that frame's wrench.\n\
          - Events, context `General`: `Movement start` (trunk flexion starts), `Rise onset` (the \
            whole-body COM speed first reaches {pct} % of its peak), `Seat-off` (seat force reaches \
-           zero; a frame time), `Standing` (the COM speed falls below {pct} % of its peak and stays \
-           below), `Movement end` (every segment at its standing posture). The movement starts and \
+           zero; a frame time), `Standing` (the COM speed falls below {pct} % of its peak and then stays \
+           still, below that or {quiet} m/s, for {hold} s), `Movement end` (every segment at its standing posture). The movement starts and \
            ends with zero acceleration, so the COM moves less than 3 mm in its first and last 0.1 s \
            and about 2 mm between `Standing` and `Movement end`: the rise is therefore timed by the \
            COM-speed convention, on the noise-free COM (the rule `biodyn report sts` applies to the measured one, `[phases] \
@@ -366,7 +366,9 @@ fn readme(a: &StsArgs, plan: &[PlannedTrial], trials: &[SynthTrial]) -> String {
          - Storage: {storage}.\n\n",
         a.noise_mm,
         t0.seat_height_m,
-        pct = 100.0 * crate::synth::RISE_SPEED_FRACTION
+        pct = 100.0 * crate::synth::RISE_SPEED_FRACTION,
+        quiet = crate::synth::QUIET_COM_SPEED_M_S,
+        hold = crate::synth::RISE_QUIET_S
     );
     r += &format!(
         "The static trial is {STATIC_DURATION_S} s of quiet standing in the standing posture of the rises, \

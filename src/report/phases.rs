@@ -392,7 +392,10 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let peak = climb_to_peak(&speed, anchor);
     let frac = p.rise_com_speed_fraction;
     let level = frac * speed[peak];
-    let span = level_span(time, &speed, anchor, level, min_n);
+    // After the crossing the speed must stay still (below the quiet band, or the level
+    // if that is higher) for min_phase_s: sway between the two does not move the end.
+    let hold = vq.max(level);
+    let span = level_span(time, &speed, anchor, level, hold, min_n);
     let pct = 100.0 * frac;
     let rule_level = format!(
         "COM speed at {pct} % of its rise peak ({:.3} m/s), i.e. {level:.3} m/s",
@@ -407,7 +410,6 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     });
     // The equilibria last while the speed stays below the larger of the quiet band
     // and the rise level (bridging excursions shorter than `min_phase_s`).
-    let hold = vq.max(level);
     let moving_runs: Vec<(usize, usize)> = runs(n, |k| !(speed[k] < hold))
         .into_iter()
         .filter(|(a, b)| b + 1 - a >= min_n)
@@ -549,7 +551,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         let k_so = time.partition_point(|&x| x <= so.time_s).saturating_sub(1);
         if k_so < sp.first
             && let Some(j) = (0..=k_so).rev().find(|&j| speed[j] >= level)
-            && let Some(before) = level_span(time, &speed, j, level, min_n)
+            && let Some(before) = level_span(time, &speed, j, level, hold, min_n)
         {
             notes.push(format!(
                 "the rise pauses: COM speed below {level:.3} m/s from {:.2} to {:.2} s, after seat-off at {:.2} s; the onset is that of the movement before the pause",
@@ -838,7 +840,8 @@ mod tests {
         let pk = (0..n)
             .max_by(|&a, &b| true_speed[a].total_cmp(&true_speed[b]))
             .unwrap();
-        let rise = level_span(&time, &true_speed, pk, 0.05 * true_speed[pk], 10).unwrap();
+        let lv = 0.05 * true_speed[pk];
+        let rise = level_span(&time, &true_speed, pk, lv, lv, 10).unwrap();
         let (onset, standing) = (rise.start.unwrap(), rise.end.unwrap());
         assert!(onset > t0 + 0.05 && standing < end - 0.05);
         let x: Vec<f64> = time
@@ -992,6 +995,36 @@ mod tests {
         assert!(p.standing.is_none(), "{:?}", p.standing);
         assert_eq!(p.span(Phase::Transient1).status, Status::Complete);
         assert_eq!(p.span(Phase::Seated).status, Status::Complete);
+    }
+
+    #[test]
+    fn a_small_adjustment_just_after_standing_does_not_move_it() {
+        // 30 ms after standing reached, a 0.15 s postural adjustment peaking at 30 mm/s:
+        // above the slow rise's 5 % level (18 mm/s), below the 50 mm/s quiet band, so
+        // the subject is still standing still. (The level alone, held for
+        // min_phase_s, would put standing after the adjustment, 14 frames late.)
+        let (mut t, [_, _, standing]) = synthetic(2.7);
+        let (ta, dur) = (standing + 0.03, 0.15);
+        for k in 0..t.n_frames() {
+            let u = (t.time[k] - ta) / dur;
+            if (0.0..=1.0).contains(&u) {
+                t.com.v[0][k] += 0.030 * (std::f64::consts::PI * u).sin().powi(2);
+            }
+        }
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let d = (p.standing.as_ref().unwrap().time_s - standing) * 100.0;
+        eprintln!("standing with an adjustment after it: {d:+.2} frames");
+        assert!(d.abs() <= 2.0, "{d:+.2} frames; {:?}", p.notes);
+        // The same with the level as the only band: the adjustment moves standing.
+        let lv = p.rise_level_m_s;
+        let speed = t.com.speed();
+        let anchor = (0..t.n_frames())
+            .max_by(|&a, &b| t.com.v[2][a].total_cmp(&t.com.v[2][b]))
+            .unwrap();
+        let plain = level_span(&t.time, &speed, anchor, lv, lv, 10).unwrap();
+        let dp = (plain.end.unwrap() - standing) * 100.0;
+        eprintln!("  with the level alone: {dp:+.2} frames");
+        assert!(dp > 5.0, "the case must discriminate: {dp:+.2}");
     }
 
     #[test]

@@ -25,9 +25,13 @@ pub struct LevelSpan {
     pub end: Option<f64>,
 }
 
-/// The stretch around sample `peak` where `x ≥ level`, bridging dips below `level`
-/// shorter than `min_below` samples (at least 1). `time` and `x` have the same
-/// length; `None` if `peak` is out of range or `x[peak]` is not at least `level`.
+/// The stretch around sample `peak` where `x ≥ level`. It ends where `x` crosses below
+/// `level` and then stays below `hold` (≥ `level`; `hold = level` for the plain rule)
+/// for at least `min_below` samples (at least 1); a dip below `level` that is not
+/// held that long is bridged (noise, a brief pause). With `hold > level` the signal
+/// may wander between the two after the crossing (sway after a movement) without
+/// moving the end. `time` and `x` have the same length; `None` if `peak` is out of
+/// range or `x[peak]` is not at least `level`.
 ///
 /// A NaN sample ends the search in its direction: that end is then `None`.
 pub fn level_span(
@@ -35,14 +39,15 @@ pub fn level_span(
     x: &[f64],
     peak: usize,
     level: f64,
+    hold: f64,
     min_below: usize,
 ) -> Option<LevelSpan> {
     let n = x.len().min(time.len());
     if peak >= n || !(x[peak] >= level) {
         return None;
     }
+    let hold = hold.max(level);
     let min_below = min_below.max(1);
-    let below = |k: usize| x[k] < level;
     // Backwards from the peak.
     let mut first = peak;
     let start = loop {
@@ -53,23 +58,21 @@ pub fn level_span(
         if x[k].is_nan() {
             break None;
         }
-        if !below(k) {
+        if x[k] >= level {
             first = k;
             continue;
         }
-        // A stretch below the level ends at k: how long is it?
-        let mut j = k;
-        while j > 0 && x[j - 1] < level {
-            j -= 1;
-        }
-        let len = k + 1 - j;
-        if len >= min_below {
+        // Crossed between k and `first`: held below `hold` for min_below samples up
+        // to k? (NaN is not below.)
+        let held = (0..min_below).all(|i| k >= i && x[k - i] < hold);
+        if held {
             break Some(crossing(time, x, k, first, level));
         }
-        if j == 0 || x[j - 1].is_nan() {
-            break None;
+        // Not held: bridge to the nearest earlier sample that is not below the level.
+        match (0..k).rev().find(|&i| !(x[i] < level)) {
+            Some(i) if !x[i].is_nan() => first = i,
+            _ => break None,
         }
-        first = j - 1;
     };
     let mut last = peak;
     let end = loop {
@@ -80,22 +83,18 @@ pub fn level_span(
         if x[k].is_nan() {
             break None;
         }
-        if !below(k) {
+        if x[k] >= level {
             last = k;
             continue;
         }
-        let mut j = k;
-        while j + 1 < n && x[j + 1] < level {
-            j += 1;
-        }
-        let len = j + 1 - k;
-        if len >= min_below {
+        let held = (0..min_below).all(|i| k + i < n && x[k + i] < hold);
+        if held {
             break Some(crossing(time, x, last, k, level));
         }
-        if j + 1 >= n || x[j + 1].is_nan() {
-            break None;
+        match (k + 1..n).find(|&i| !(x[i] < level)) {
+            Some(i) if !x[i].is_nan() => last = i,
+            _ => break None,
         }
-        last = j + 1;
     };
     Some(LevelSpan {
         first,
@@ -148,26 +147,32 @@ mod tests {
             .iter()
             .map(|&t| (1.0 - (t - 2.0).abs()).max(0.0))
             .collect();
-        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        let s = level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap();
         assert!((s.start.unwrap() - 1.25).abs() < 1e-12 && (s.end.unwrap() - 2.75).abs() < 1e-12);
         assert_eq!((s.first, s.last), (13, 27));
         // A two-sample dip inside is bridged; a three-sample one is not.
         x[17] = 0.0;
         x[18] = 0.0;
-        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().first, 13);
+        assert_eq!(level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap().first, 13);
         x[19] = 0.0;
-        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        let s = level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap();
         assert_eq!(s.first, 20);
         assert!((s.start.unwrap() - (1.9 + 0.1 * 0.25)).abs() < 1e-12);
         // Too few samples below at the end of the record: no end.
         let cut = &x[..28];
-        assert_eq!(level_span(&time[..28], cut, 20, 0.25, 3).unwrap().end, None);
+        assert_eq!(
+            level_span(&time[..28], cut, 20, 0.25, 0.25, 3).unwrap().end,
+            None
+        );
         // A NaN before the start: no start.
         x[12] = f64::NAN;
         x[17..20].fill(0.5);
-        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().start, None);
+        assert_eq!(
+            level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap().start,
+            None
+        );
         // The peak must be at the level.
-        assert!(level_span(&time, &x, 5, 0.25, 3).is_none());
+        assert!(level_span(&time, &x, 5, 0.25, 0.25, 3).is_none());
     }
 
     #[test]
@@ -180,15 +185,39 @@ mod tests {
         let mut x = tri.clone();
         x[22] = 0.0;
         x[23] = 0.0;
-        assert_eq!(level_span(&time, &x, 20, 0.25, 3).unwrap().last, 27);
+        assert_eq!(level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap().last, 27);
         x[21] = 0.0;
-        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        let s = level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap();
         assert_eq!(s.last, 20);
         assert!((s.end.unwrap() - (2.0 + 0.1 * 0.75)).abs() < 1e-12);
         let mut x = tri;
         x[30] = f64::NAN;
-        let s = level_span(&time, &x, 20, 0.25, 3).unwrap();
+        let s = level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap();
         assert_eq!((s.last, s.end), (27, None));
+    }
+
+    #[test]
+    fn a_hold_band_keeps_the_first_crossing_despite_wandering_above_the_level() {
+        // After the peak the signal crosses 0.25 between samples 27 and 28, then wanders
+        // at 0.3 (above the level, below a hold band of 0.4) before settling.
+        let time: Vec<f64> = (0..41).map(|k| k as f64 * 0.1).collect();
+        let mut x: Vec<f64> = time
+            .iter()
+            .map(|&t| (1.0 - (t - 2.0).abs()).max(0.0))
+            .collect();
+        x[30] = 0.3;
+        x[31] = 0.3;
+        let plain = level_span(&time, &x, 20, 0.25, 0.25, 3).unwrap();
+        assert_eq!(
+            plain.last, 31,
+            "the plain rule waits for 3 samples below the level"
+        );
+        let held = level_span(&time, &x, 20, 0.25, 0.4, 3).unwrap();
+        assert_eq!(held.last, 27);
+        assert!((held.end.unwrap() - 2.75).abs() < 1e-12);
+        // Above the hold band it is movement again: the span goes on.
+        x[30] = 0.5;
+        assert_eq!(level_span(&time, &x, 20, 0.25, 0.4, 3).unwrap().last, 31);
     }
 
     #[test]

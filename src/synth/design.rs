@@ -176,9 +176,13 @@ impl StsDesign {
 /// events and the report's phases follow one definition.
 pub const RISE_SPEED_FRACTION: f64 = 0.05;
 
-/// How long (s) the speed must stay below [`RISE_SPEED_FRACTION`] of its peak before
-/// onset and after standing; the default of `[phases] min_phase_s`.
+/// How long (s) the speed must stay still before onset and after standing; the
+/// default of `[phases] min_phase_s`.
 pub const RISE_QUIET_S: f64 = 0.1;
+
+/// Still means a COM speed below this (m/s) or below the rise level if that is
+/// higher; the default of `[phases] quiet_com_speed_m_s`.
+pub const QUIET_COM_SPEED_M_S: f64 = 0.05;
 
 /// The designed movement's own times (s from the first frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,7 +212,7 @@ pub struct StsEvents {
     /// Seat-off: the seat force reaches zero (a frame time).
     pub seat_off_s: f64,
     /// Standing reached: the COM speed falls below [`RISE_SPEED_FRACTION`] of its
-    /// peak and stays below it.
+    /// peak and stays still after it.
     pub standing_s: f64,
     /// Movement end: every segment at its standing angle.
     pub movement_end_s: f64,

@@ -30,7 +30,9 @@ pub mod rng;
 pub mod session;
 pub mod sts;
 
-pub use design::{MovementTimes, RISE_QUIET_S, RISE_SPEED_FRACTION, StsDesign, StsEvents};
+pub use design::{
+    MovementTimes, QUIET_COM_SPEED_M_S, RISE_QUIET_S, RISE_SPEED_FRACTION, StsDesign, StsEvents,
+};
 pub use sts::{
     PlateTruth, StsSpec, SynthTrial, froude, generate, generate_static, generate_with_design,
 };

@@ -6,7 +6,9 @@ use nalgebra::{DVector, Vector3};
 
 use super::SynthError;
 use super::c3d::{self, C3dContent};
-use super::design::{MovementTimes, RISE_QUIET_S, RISE_SPEED_FRACTION, StsDesign, StsEvents};
+use super::design::{
+    MovementTimes, QUIET_COM_SPEED_M_S, RISE_QUIET_S, RISE_SPEED_FRACTION, StsDesign, StsEvents,
+};
 use super::geometry;
 use super::loads::{self, ContactLoad, SplitDesign};
 use super::motion::StsMotion;
@@ -270,11 +272,13 @@ fn phase_events(
         .unwrap_or(0);
     let peak = climb_to_peak(&speed, anchor);
     let quiet = ((RISE_QUIET_S * spec.marker_rate_hz).round() as usize).max(1);
+    let level = RISE_SPEED_FRACTION * speed[peak];
     let span = level_span(
         time,
         &speed,
         anchor,
-        RISE_SPEED_FRACTION * speed[peak],
+        level,
+        QUIET_COM_SPEED_M_S.max(level),
         quiet,
     );
     match span.and_then(|s| Some((s.start?, s.end?))) {

@@ -17,7 +17,8 @@ use biodyn::model::{Data, FrameKind, Model, quat_from_slice};
 use biodyn::synth::c3d::Storage;
 use biodyn::synth::profile::{Knot, Profile};
 use biodyn::synth::{
-    Condition, RISE_QUIET_S, RISE_SPEED_FRACTION, StsSpec, SynthTrial, generate, generate_static,
+    Condition, QUIET_COM_SPEED_M_S, RISE_QUIET_S, RISE_SPEED_FRACTION, StsSpec, SynthTrial,
+    generate, generate_static,
 };
 use nalgebra::{DVector, Vector2, Vector3};
 
@@ -743,4 +744,5 @@ fn synth_events_follow_the_report_phase_convention() {
     let p = biodyn::pipeline::config::PhaseStage::default();
     assert_eq!(p.rise_com_speed_fraction, RISE_SPEED_FRACTION);
     assert_eq!(p.min_phase_s, RISE_QUIET_S);
+    assert_eq!(p.quiet_com_speed_m_s, QUIET_COM_SPEED_M_S);
 }
