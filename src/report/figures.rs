@@ -90,18 +90,45 @@ impl Context<'_> {
             .collect()
     }
 
-    fn time_panel(&self, title: &str, y_label: &str, ys: Vec<(usize, Vec<f64>)>) -> Panel {
+    /// A panel over the aligned time axis with the seat-off lines.
+    fn lines_panel(&self, title: &str, y_label: &str, lines: Vec<Line>) -> Panel {
         Panel {
             title: title.into(),
             x_label: self.align.axis_label().into(),
             y_label: y_label.into(),
-            lines: ys
-                .into_iter()
-                .map(|(i, y)| self.line(&self.trials[i], &y))
-                .collect(),
+            lines,
             vlines: self.seat_off_lines(),
             ..Panel::default()
         }
+    }
+
+    fn time_panel(&self, title: &str, y_label: &str, ys: Vec<(usize, Vec<f64>)>) -> Panel {
+        let lines = ys
+            .into_iter()
+            .map(|(i, y)| self.line(&self.trials[i], &y))
+            .collect();
+        self.lines_panel(title, y_label, lines)
+    }
+
+    /// The trial's line for one side of a bilateral joint: right solid, left pale.
+    fn side_line(&self, t: &TrialAnalysis, side: &str, y: &[f64]) -> Line {
+        let (opacity, width) = if side == "l" { (0.4, 1) } else { (0.95, 2) };
+        Line {
+            opacity,
+            width,
+            ..self.line(t, y)
+        }
+    }
+
+    /// The condition legend and the side key of [`Context::side_line`].
+    fn sides_legend(&self) -> Vec<LegendEntry> {
+        let mut legend = self.legend();
+        legend.push(LegendEntry {
+            text: "right: solid, left: pale".into(),
+            colour: RGBColor(90, 90, 90),
+            line: true,
+        });
+        legend
     }
 }
 
@@ -503,31 +530,15 @@ pub fn flexions(c: &Context) -> Result<Figure, String> {
     ] {
         let mut lines = Vec::new();
         for t in c.trials {
-            for (side, opacity, width) in [("l", 0.4, 1), ("r", 0.95, 2)] {
+            for side in ["l", "r"] {
                 if let Some(y) = t.angles.get(&format!("{j}_{side}")) {
-                    lines.push(Line {
-                        opacity,
-                        width,
-                        ..c.line(t, y)
-                    });
+                    lines.push(c.side_line(t, side, y));
                 }
             }
         }
-        panels.push(Panel {
-            title: title.into(),
-            x_label: c.align.axis_label().into(),
-            y_label: "angle (deg)".into(),
-            lines,
-            vlines: c.seat_off_lines(),
-            ..Panel::default()
-        });
+        panels.push(c.lines_panel(title, "angle (deg)", lines));
     }
-    let mut legend = c.legend();
-    legend.push(LegendEntry {
-        text: "right: solid, left: pale".into(),
-        colour: RGBColor(90, 90, 90),
-        line: true,
-    });
+    let legend = c.sides_legend();
     Ok(Figure {
         id: "fig-flexion".into(),
         caption: "Sagittal joint angles from the joint centres (independent of the segment-frame calibration): hip flexion = thigh (hip → knee) relative to the trunk line (sacrum → C7), knee flexion = thigh relative to shank (knee → ankle), ankle dorsiflexion = forward inclination of the shank (feet flat). Flexion and dorsiflexion positive; right side solid, left side pale.".into(),
@@ -599,27 +610,17 @@ pub fn torques(c: &Context) -> Result<Figure, String> {
 pub fn forces(c: &Context) -> Result<Figure, String> {
     // One row per joint; the two sides of a bilateral joint share its panels (right
     // solid, left pale), so every joint is shown without doubling the figure.
-    /// A joint drawn in a row of panels, with its line style.
-    struct Member {
-        joint: String,
-        opacity: f64,
-        width: u32,
-    }
-    let mut rows: Vec<(String, Vec<Member>)> = Vec::new();
-    for j in joints(c) {
+    // (base name, [(joint, side)])
+    let mut rows: Vec<(String, Vec<(String, &str)>)> = Vec::new();
+    let all = joints(c);
+    for j in &all {
         let (base, side) = match j.rsplit_once('_') {
             Some((b, s)) if s == "l" || s == "r" => (b.to_string(), s),
             _ => (j.clone(), ""),
         };
-        let (opacity, width) = if side == "l" { (0.4, 1) } else { (0.95, 2) };
-        let m = Member {
-            joint: j.clone(),
-            opacity,
-            width,
-        };
         match rows.iter_mut().find(|(b, _)| *b == base) {
-            Some((_, v)) => v.push(m),
-            None => rows.push((base, vec![m])),
+            Some((_, v)) => v.push((j.clone(), side)),
+            None => rows.push((base, vec![(j.clone(), side)])),
         }
     }
     let mut panels = Vec::new();
@@ -628,8 +629,8 @@ pub fn forces(c: &Context) -> Result<Figure, String> {
         for (name, comp) in [("forward", 0usize), ("lateral (left)", 1), ("vertical", 2)] {
             let mut lines = Vec::new();
             for t in c.trials {
-                for m in members {
-                    let Some(w) = t.data.wrench(&m.joint, "lab") else {
+                for (joint, side) in members {
+                    let Some(w) = t.data.wrench(joint, "lab") else {
                         continue;
                     };
                     let f = t.forward;
@@ -640,29 +641,13 @@ pub fn forces(c: &Context) -> Result<Figure, String> {
                             _ => w.f[2][k],
                         })
                         .collect();
-                    lines.push(Line {
-                        opacity: m.opacity,
-                        width: m.width,
-                        ..c.line(t, &y)
-                    });
+                    lines.push(c.side_line(t, side, &y));
                 }
             }
-            panels.push(Panel {
-                title: format!("{base}{sides}: F {name}"),
-                x_label: c.align.axis_label().into(),
-                y_label: "force (N)".into(),
-                lines,
-                vlines: c.seat_off_lines(),
-                ..Panel::default()
-            });
+            panels.push(c.lines_panel(&format!("{base}{sides}: F {name}"), "force (N)", lines));
         }
     }
-    let mut legend = c.legend();
-    legend.push(LegendEntry {
-        text: "right: solid, left: pale".into(),
-        colour: RGBColor(90, 90, 90),
-        line: true,
-    });
+    let legend = c.sides_legend();
     Ok(Figure {
         id: "fig-forces".into(),
         caption: "Joint force components (parent on child) at every joint, in the subject's axes: forward, lateral (towards the subject's left, along the hip line), vertical. Bilateral joints: right side solid, left side pale.".into(),
