@@ -404,7 +404,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let standing = span.and_then(|s| s.end).map(|time_s| Boundary {
         time_s,
         rule: format!(
-            "{rule_level}: the speed falls below it and stays below for ≥ {} s",
+            "{rule_level}: the speed falls below it and then stays below {hold:.3} m/s for ≥ {} s",
             p.min_phase_s
         ),
     });
@@ -434,7 +434,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     });
     if standing.is_none() {
         notes.push(format!(
-            "final standing not reached in the recording (COM speed never stays below {pct} % of its rise peak for {} s after the rise)",
+            "final standing not reached in the recording (after the rise the COM speed never falls below {pct} % of its rise peak and then stays below {hold:.3} m/s for {} s)",
             p.min_phase_s
         ));
     }
@@ -543,9 +543,9 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         }
     }
     // Rise onset: the start of the rise's stretch, or, when the rise pauses (speed
-    // below the level for ≥ min_phase_s) before the anchor's stretch while still on
-    // the seat, the start of the stretch at or before seat-off: transient 1 ends at
-    // seat-off, so the rise has begun by then.
+    // below the level, then still, for ≥ min_phase_s) between seat-off and the
+    // anchor's stretch, the start of the stretch at or before seat-off: transient 1
+    // ends at seat-off, so the rise has begun by then.
     let mut onset_span = span;
     if let (Some(sp), Some(so)) = (span, &seat_off) {
         let k_so = time.partition_point(|&x| x <= so.time_s).saturating_sub(1);
@@ -569,7 +569,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let onset = onset_span.and_then(|s| s.start).map(|time_s| Boundary {
         time_s,
         rule: format!(
-            "{rule_level}: the speed reaches it after ≥ {} s below",
+            "{rule_level}: the speed reaches it after ≥ {} s below {hold:.3} m/s",
             p.min_phase_s
         ),
     });
@@ -583,7 +583,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     };
     if onset.is_none() {
         notes.push(format!(
-            "no initial seated equilibrium in the recording (COM speed not below {pct} % of its rise peak for {} s before the rise): the recording starts during the movement",
+            "no initial seated equilibrium in the recording (the COM speed is not below {hold:.3} m/s for {} s before it reaches {pct} % of its rise peak): the recording starts during the movement",
             p.min_phase_s
         ));
     }

@@ -247,6 +247,31 @@ fn stages_reproduce_exact_inverse_dynamics() {
         eprintln!("exact pipeline: {name} moment RMS error {rms:.3e} N·m of peak {peak:.1} N·m");
         assert!(rms < 0.005 * peak, "{name}: RMS {rms} vs peak {peak}");
     }
+    // marker_fit holds the measured positions the fit used (unfiltered here): exactly
+    // the input markers, and model = measured + offset.
+    let mf = table("marker_fit");
+    let (mframe, mname) = (col(mf, "frame"), strs(mf, "marker"));
+    let (px, py, pz) = (f64s(mf, "x"), f64s(mf, "y"), f64s(mf, "z"));
+    let (dx, dy, dz) = (f64s(mf, "dx"), f64s(mf, "dy"), f64s(mf, "dz"));
+    let Column::I64(mframe) = mframe else {
+        panic!("frame column")
+    };
+    let mut worst: f64 = 0.0;
+    for r in 0..mf.n_rows() {
+        let k = mframe[r] as usize;
+        let i = markers
+            .iter()
+            .position(|&f| model.frames()[f].name == mname[r])
+            .unwrap();
+        let input = &trial.markers.data[3 * (k * markers.len() + i)..][..3];
+        assert_eq!(
+            [px[r], py[r], pz[r]],
+            [input[0], input[1], input[2]],
+            "row {r}"
+        );
+        worst = worst.max(Vector3::new(dx[r], dy[r], dz[r]).norm());
+    }
+    assert!(worst < 1e-6, "exact markers fit to {worst:e} m");
     // Tables are tidy and complete: frame × body for com, plates + global + feet for cop.
     assert_eq!(table("com").n_rows(), n * (nb + 1));
     assert_eq!(table("cop").n_rows(), n * 3);
