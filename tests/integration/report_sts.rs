@@ -319,41 +319,12 @@ fn phase_row(t: &Table, trial: &str, phase: &str) -> usize {
         .unwrap_or_else(|| panic!("{trial} {phase}"))
 }
 
-#[test]
-fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
-    let Some(session) = synthetic_session() else {
-        return;
-    };
-    let work = tmpdir("synthetic");
-    let (stdout, out) = report(&session, &work);
-    assert!(stdout.contains("pipeline run into"), "{stdout}");
-    // A second call finds the outputs fresh.
-    let (again, _) = report(&session, &work);
-    assert!(again.contains("are fresh"), "{again}");
-    // Outputs in an earlier table layout are stale.
-    let prov_path = work.join("run").join("provenance.json");
-    let prov = std::fs::read_to_string(&prov_path).unwrap();
-    let layout = format!("\"output_format\": {}", biodyn::pipeline::OUTPUT_FORMAT);
-    assert!(prov.contains(&layout), "{prov}");
-    std::fs::write(&prov_path, prov.replace(&layout, "\"output_format\": 1")).unwrap();
-    let (third, _) = report(&session, &work);
-    assert!(third.contains("table layout 1"), "{third}");
-    for t in [
-        "sts_phases",
-        "sts_peaks",
-        "sts_metrics",
-        "sts_summary",
-        "sts_comparison",
-    ] {
-        for ext in ["csv", "parquet"] {
-            assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
-        }
-    }
-    // Phase boundaries vs the generating events (C3D), within 2 frames. The generator
-    // times `Rise onset` and `Standing` on its noise-free COM speed (5 % of the peak,
-    // the report's default rule) and `Seat-off` on the seat force; the gaps to the
-    // movement's own first and last instants (`Movement start` / `Movement end`,
-    // below any noise) are printed.
+/// Phase boundaries of a report on a synthetic session vs the generating events (C3D):
+/// the worst |error| (frames) and one line per boundary. The generator times `Rise onset` and `Standing` on its noise-free COM
+/// speed (5 % of the peak, the report's default rule) and `Seat-off` on the seat force;
+/// the gaps to the movement's own first and last instants (`Movement start` /
+/// `Movement end`, below any noise) are listed too.
+fn phase_boundary_errors(session: &Path, out: &Path) -> (f64, Vec<String>) {
     let phases = Table::read_parquet(&out.join("sts_phases.parquet")).unwrap();
     let cfg: toml::Value =
         toml::from_str(&std::fs::read_to_string(session.join("session.toml")).unwrap()).unwrap();
@@ -389,7 +360,6 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             let d = (start(phase) - ev(label)) * rate;
             lines.push(format!("{name} {label}: {d:+.2} frames"));
             worst = worst.max(d.abs());
-            assert!(d.abs() <= 2.0, "{name} {label}: {d:+.2} frames");
         }
         lines.push(format!(
             "{name} movement start → onset {:+.2} frames, standing → movement end {:+.2} frames",
@@ -397,6 +367,43 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             (ev("Movement end") - ev("Standing")) * rate,
         ));
     }
+    (worst, lines)
+}
+
+#[test]
+fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
+    let Some(session) = synthetic_session() else {
+        return;
+    };
+    let work = tmpdir("synthetic");
+    let (stdout, out) = report(&session, &work);
+    assert!(stdout.contains("pipeline run into"), "{stdout}");
+    // A second call finds the outputs fresh.
+    let (again, _) = report(&session, &work);
+    assert!(again.contains("are fresh"), "{again}");
+    // Outputs in an earlier table layout are stale.
+    let prov_path = work.join("run").join("provenance.json");
+    let prov = std::fs::read_to_string(&prov_path).unwrap();
+    let layout = format!("\"output_format\": {}", biodyn::pipeline::OUTPUT_FORMAT);
+    assert!(prov.contains(&layout), "{prov}");
+    std::fs::write(&prov_path, prov.replace(&layout, "\"output_format\": 1")).unwrap();
+    let (third, _) = report(&session, &work);
+    assert!(third.contains("table layout 1"), "{third}");
+    for t in [
+        "sts_phases",
+        "sts_peaks",
+        "sts_metrics",
+        "sts_summary",
+        "sts_comparison",
+    ] {
+        for ext in ["csv", "parquet"] {
+            assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
+        }
+    }
+    // Phase boundaries vs the generating events (C3D), within 2 frames.
+    let (worst, lines) = phase_boundary_errors(&session, &out);
+    let cfg: toml::Value =
+        toml::from_str(&std::fs::read_to_string(session.join("session.toml")).unwrap()).unwrap();
     // The measured positions in `marker_fit` give the IK's own global relative error:
     // per frame 100 √(Σ d²) / √(Σ x²), its mean and maximum equal summary.json's.
     for tr in cfg["trial"].as_array().unwrap() {
@@ -444,10 +451,12 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
             assert!((a - b).abs() < 1e-9 * b, "{name} frame {k}: {a} vs {b}");
         }
     }
-    eprintln!(
+    let boundaries = format!(
         "phase boundaries: worst {worst:.2} frames\n{}",
         lines.join("\n")
     );
+    eprintln!("{boundaries}");
+    assert!(worst <= 2.0, "{boundaries}");
     // Extensor moment signs and magnitudes vs the generating torques: the rise peaks of
     // the hips, knees (both sides) and lumbar moments within 5 % of the truth's.
     let peaks = Table::read_parquet(&out.join("sts_peaks.parquet")).unwrap();
@@ -592,4 +601,52 @@ fn real_vaila_trials_without_a_seat_plate_degrade_gracefully() {
     let (dom, log) = render(&chrome, &out.join("sts_report.html"));
     check_page(&dom, &log);
     check_numbers(&dom, &out);
+}
+
+/// The phase rule on sessions the shipped one does not cover: other seeds (rise
+/// durations, per-trial variation, noise draws), a short light and a tall heavy
+/// subject (the tall one's slow rise ends most gently: the largest standing errors),
+/// at the shipped 1.5 mm marker noise. Generated here by `biodyn synth sts`.
+/// At 3 mm the slow trials' standing instant is noise-limited (up to 5.7 frames
+/// for the tall subject; docs/methods/report.md §1).
+#[test]
+fn phase_boundaries_match_the_events_across_seeds_and_subjects() {
+    let work = tmpdir("seeds");
+    let cases: [(&str, &[&str]); 3] = [
+        ("seed4", &["--seed", "4"]),
+        (
+            "female",
+            &[
+                "--seed", "6", "--sex", "female", "--mass", "58", "--height", "1.62",
+            ],
+        ),
+        ("tall", &["--seed", "4", "--mass", "98", "--height", "1.95"]),
+    ];
+    let mut all = Vec::new();
+    let mut worst: f64 = 0.0;
+    for (tag, args) in cases {
+        let session = work.join(tag);
+        let o = bin()
+            .args(["synth", "sts", "--no-truth", "--out"])
+            .arg(&session)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "synth {tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let (_, out) = report(&session, &session.join("work"));
+        let (w, lines) = phase_boundary_errors(&session, &out);
+        worst = worst.max(w);
+        all.extend(lines.into_iter().map(|l| format!("{tag} {l}")));
+    }
+    let report = format!(
+        "phase boundaries over {} sessions: worst {worst:.2} frames\n{}",
+        cases.len(),
+        all.join("\n")
+    );
+    eprintln!("{report}");
+    assert!(worst <= 2.0, "{report}");
 }
