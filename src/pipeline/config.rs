@@ -168,6 +168,25 @@ pub struct PhaseStage {
     /// Minimum duration of a detected phase (s); shorter excursions are ignored.
     #[serde(default = "default_min_phase")]
     pub min_phase_s: f64,
+    /// COM velocity the speed rules use: `fused` (kinematic below
+    /// `fusion_crossover_hz`, integrated plate forces above, when a seat plate and
+    /// floor plates measure every support) or `kinematic`.
+    #[serde(default)]
+    pub com_velocity: ComVelocity,
+    /// Crossover of the fused COM velocity (Hz).
+    #[serde(default = "default_fusion_crossover")]
+    pub fusion_crossover_hz: f64,
+}
+
+/// `[phases] com_velocity`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ComVelocity {
+    /// Kinematic below the crossover, integrated plate forces above it.
+    #[default]
+    Fused,
+    /// The kinematic COM velocity of the `com` table.
+    Kinematic,
 }
 
 fn default_seat_off() -> f64 {
@@ -182,6 +201,9 @@ fn default_rise_fraction() -> f64 {
 fn default_min_phase() -> f64 {
     0.1
 }
+fn default_fusion_crossover() -> f64 {
+    1.0
+}
 
 impl Default for PhaseStage {
     fn default() -> Self {
@@ -190,6 +212,8 @@ impl Default for PhaseStage {
             quiet_com_speed_m_s: default_quiet_speed(),
             rise_com_speed_fraction: default_rise_fraction(),
             min_phase_s: default_min_phase(),
+            com_velocity: ComVelocity::default(),
+            fusion_crossover_hz: default_fusion_crossover(),
         }
     }
 }
@@ -286,6 +310,12 @@ impl PipelineConfig {
             return bad(format!(
                 "phases.rise_com_speed_fraction = {}: a fraction of the peak COM speed, between 0 and 1 (exclusive)",
                 ph.rise_com_speed_fraction
+            ));
+        }
+        if !(ph.fusion_crossover_hz > 0.0 && ph.fusion_crossover_hz.is_finite()) {
+            return bad(format!(
+                "phases.fusion_crossover_hz = {}: must be a frequency > 0 Hz",
+                ph.fusion_crossover_hz
             ));
         }
         if !(self.residuals.max_force_n > 0.0 && self.residuals.max_moment_nm > 0.0) {

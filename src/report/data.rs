@@ -128,6 +128,10 @@ pub struct TrialData {
     pub plates: Vec<PlateData>,
     /// Global COP (m, lab; NaN when no plate is loaded).
     pub global_cop: [Vec<f64>; 3],
+    /// Root residual force per frame (N, lab): `m a_COM − ΣF_plates − m g` of the
+    /// model, from the `residuals` table (the applied plate forces give the COM
+    /// acceleration `a_COM − residual/m`).
+    pub residual_force: [Vec<f64>; 3],
     /// Joint loads by `(joint, expressed_in)`.
     pub loads: BTreeMap<(String, String), Wrench>,
     /// Joint kinematics by joint.
@@ -301,6 +305,21 @@ impl TrialData {
                 p.cop[2][k] = cz[r];
             }
         }
+        // Root residual force.
+        let (res_t, res_p) = read(dir, "residuals")?;
+        let rfr = frames(&res_t, &res_p)?;
+        let rcols: Vec<&[f64]> = ["fx", "fy", "fz"]
+            .iter()
+            .map(|c| f64s(&res_t, c, &res_p))
+            .collect::<Result<_, _>>()?;
+        let mut residual_force: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; n]);
+        for (r, &k) in rfr.iter().enumerate() {
+            if k < n {
+                for a in 0..3 {
+                    residual_force[a][k] = rcols[a][r];
+                }
+            }
+        }
         // Joint loads.
         let (jl_t, jl_p) = read(dir, "joint_loads")?;
         let (jn, ax) = (
@@ -414,6 +433,7 @@ impl TrialData {
             body_com,
             plates,
             global_cop,
+            residual_force,
             loads,
             kinematics,
             fit,

@@ -28,8 +28,8 @@
 //! COM speed below the larger of the quiet band and the rise level. A boundary
 //! outside the recording leaves the phases next to it undetected, with the reason.
 
-use crate::pipeline::config::PhaseStage;
-use crate::signal::{LevelSpan, climb_to_peak, level_span};
+use crate::pipeline::config::{ComVelocity, PhaseStage};
+use crate::signal::{LevelSpan, climb_to_peak, complementary_velocity, level_span};
 
 use super::data::TrialData;
 
@@ -331,6 +331,83 @@ fn running_median5(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Largest RMS difference (m/s) between the fused and the kinematic COM velocity
+/// that is still marker noise; more means the plates miss a support (a hand on an
+/// armrest, an unassigned plate) or the model's mass is far off.
+const MAX_FUSION_CORRECTION_M_S: f64 = 0.02;
+
+/// The COM velocity the rules use (m/s, lab, per axis) and a note saying which.
+/// `fused` when the pipeline asks for it and the plates measure every support (a
+/// seat plate and floor plates): the kinematic velocity below
+/// `fusion_crossover_hz`, the integral of the plate-force acceleration
+/// `a_COM − residual/m` above it ([`complementary_velocity`]); marker noise then
+/// hardly moves the level crossings. Otherwise the kinematic velocity.
+fn velocity_for_rules(
+    t: &TrialData,
+    p: &PhaseStage,
+    supports_measured: bool,
+    mass_kg: f64,
+) -> ([Vec<f64>; 3], String) {
+    let kinematic = || t.com.v.clone();
+    if p.com_velocity == ComVelocity::Kinematic {
+        return (
+            kinematic(),
+            "COM velocity for the phase rules: kinematic (pipeline setting)".into(),
+        );
+    }
+    if !supports_measured {
+        return (
+            kinematic(),
+            "COM velocity for the phase rules: kinematic (no seat plate: the plates do not measure every support before seat-off)".into(),
+        );
+    }
+    let fc = p.fusion_crossover_hz;
+    let fused: Result<Vec<Vec<f64>>, _> = (0..3)
+        .map(|a| {
+            let accel: Vec<f64> = (0..t.n_frames())
+                .map(|k| t.com.a[a][k] - t.residual_force[a][k] / mass_kg)
+                .collect();
+            complementary_velocity(&t.com.v[a], &accel, t.rate_hz, fc)
+        })
+        .collect();
+    let fused = match fused {
+        Ok(v) => v,
+        Err(e) => {
+            return (
+                kinematic(),
+                format!(
+                    "COM velocity for the phase rules: kinematic (plate-force fusion not possible: {e})"
+                ),
+            );
+        }
+    };
+    let n = t.n_frames().max(1);
+    let ss: f64 = (0..3)
+        .map(|a| {
+            (0..t.n_frames())
+                .map(|k| (fused[a][k] - t.com.v[a][k]).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    let rms = (ss / n as f64).sqrt();
+    if !(rms <= MAX_FUSION_CORRECTION_M_S) {
+        return (
+            kinematic(),
+            format!(
+                "COM velocity for the phase rules: kinematic (the plate forces change it by {rms:.3} m/s RMS above {fc} Hz, more than marker noise: a support the plates miss?)"
+            ),
+        );
+    }
+    let [x, y, z]: [Vec<f64>; 3] = fused.try_into().expect("three axes");
+    (
+        [x, y, z],
+        format!(
+            "COM velocity for the phase rules: kinematic below {fc} Hz, integrated plate forces above (correction {:.1} mm/s RMS)",
+            1e3 * rms
+        ),
+    )
+}
+
 /// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` and `g` (m/s²)
 /// for the seat-load estimate.
 pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhases {
@@ -347,7 +424,14 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     // Unsolved IK frames leave NaN velocities; a short gap must not end the rise, so
     // the rules see the speed interpolated across gaps of up to 0.25 s.
     let max_gap = ((0.25 / dt).round() as usize).max(1);
-    let (speed, filled) = fill_short_gaps(&t.com.speed(), max_gap);
+    let (seat, floor) = seat_and_floor(t);
+    let (velocity, velocity_note) =
+        velocity_for_rules(t, p, seat.is_some() && !floor.is_empty(), mass_kg);
+    notes.push(velocity_note);
+    let speed_raw: Vec<f64> = (0..n)
+        .map(|k| (velocity[0][k].powi(2) + velocity[1][k].powi(2) + velocity[2][k].powi(2)).sqrt())
+        .collect();
+    let (speed, filled) = fill_short_gaps(&speed_raw, max_gap);
     if filled > 0 {
         notes.push(format!(
             "COM speed missing in {filled} frame(s) (unsolved frames): interpolated across gaps of up to 0.25 s for the phase rules"
@@ -355,9 +439,8 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     }
     // Rise anchor: largest upward COM velocity.
     let anchor = (0..n)
-        .filter(|&k| t.com.v[2][k].is_finite())
-        .max_by(|&a, &b| t.com.v[2][a].total_cmp(&t.com.v[2][b]));
-    let (seat, floor) = seat_and_floor(t);
+        .filter(|&k| velocity[2][k].is_finite())
+        .max_by(|&a, &b| velocity[2][a].total_cmp(&velocity[2][b]));
     let feet_load: Vec<f64> = if floor.is_empty() {
         vec![f64::NAN; n]
     } else {
@@ -376,7 +459,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
         notes.push("no COM velocity in the tables: no phase can be detected".into());
         return undetected(n, speed, feet_load, notes);
     };
-    if !(t.com.v[2][anchor] > vq) {
+    if !(velocity[2][anchor] > vq) {
         notes.push(format!(
             "the COM never rises faster than {vq} m/s: no sit-to-stand in this recording"
         ));
@@ -901,6 +984,7 @@ mod tests {
                 plate(2, "pelvis", seat, seat_raw, 0.45),
             ],
             global_cop: Default::default(),
+            residual_force: [zeros.clone(), zeros.clone(), zeros.clone()],
             loads: Default::default(),
             kinematics: Default::default(),
             fit: Default::default(),
@@ -995,6 +1079,141 @@ mod tests {
         assert!(p.standing.is_none(), "{:?}", p.standing);
         assert_eq!(p.span(Phase::Transient1).status, Status::Complete);
         assert_eq!(p.span(Phase::Seated).status, Status::Complete);
+    }
+
+    /// The synthetic rise seen through noisy markers (COM noise 1 mm per coordinate, 6 Hz
+    /// low-pass) with exact plates: `residual = m (a_kin − a_true)`.
+    fn noisy_markers_exact_plates(rise_s: f64) -> (TrialData, [f64; 3]) {
+        use crate::signal::{Butterworth, ButterworthSpec, first_derivative};
+        let (mut t, truth) = synthetic(rise_s);
+        let (fs, t0, m) = (100.0, 1.003, 70.0);
+        // Exact COM acceleration of `synthetic`'s minimum-jerk paths.
+        let d2 = |u: f64, dur: f64| {
+            if !(0.0..=1.0).contains(&u) {
+                return 0.0;
+            }
+            (60.0 * u - 180.0 * u * u + 120.0 * u * u * u) / (dur * dur)
+        };
+        let (dx, dz) = (0.6 * rise_s, 0.8 * rise_s);
+        let ux = |t: f64| (t - t0) / dx;
+        let uz = |t: f64| (t - t0 - 0.2 * rise_s) / dz;
+        let mut seed = 987654321u64;
+        let mut noise = || {
+            let mut s = 0.0;
+            for _ in 0..12 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                s += (seed >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            s - 6.0
+        };
+        let f = Butterworth::new(ButterworthSpec::lowpass(2, 6.0).zero_phase_3db(), fs).unwrap();
+        let d = |v: &[f64]| first_derivative(v, fs).unwrap();
+        let mj = |u: f64| {
+            let u = u.clamp(0.0, 1.0);
+            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        };
+        let x: Vec<f64> = t
+            .time
+            .iter()
+            .map(|&s| 0.25 * mj(ux(s)) + 1e-3 * noise())
+            .collect();
+        let z: Vec<f64> = t
+            .time
+            .iter()
+            .map(|&s| 0.55 + 0.4 * mj(uz(s)) + 1e-3 * noise())
+            .collect();
+        let (x, z) = (f.filtfilt(&x).unwrap(), f.filtfilt(&z).unwrap());
+        let (vx, vz) = (d(&x), d(&z));
+        let (ax, az) = (d(&vx), d(&vz));
+        let rx: Vec<f64> = (0..t.n_frames())
+            .map(|k| m * (ax[k] - 0.25 * d2(ux(t.time[k]), dx)))
+            .collect();
+        let rz: Vec<f64> = (0..t.n_frames())
+            .map(|k| m * (az[k] - 0.4 * d2(uz(t.time[k]), dz)))
+            .collect();
+        let zeros = vec![0.0; t.n_frames()];
+        t.com.v = [vx, zeros.clone(), vz];
+        t.com.a = [ax, zeros.clone(), az];
+        t.residual_force = [rx, zeros.clone(), rz];
+        (t, truth)
+    }
+
+    #[test]
+    fn plate_forces_take_marker_noise_out_of_the_speed_rules() {
+        for rise in [1.35, 2.7] {
+            let (t, [onset, _, standing]) = noisy_markers_exact_plates(rise);
+            let err = |p: &TrialPhases| {
+                let e =
+                    |b: &Option<Boundary>, truth: f64| (b.as_ref().unwrap().time_s - truth) * 100.0;
+                (e(&p.onset, onset), e(&p.standing, standing))
+            };
+            let fused = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+            let kin_stage = PhaseStage {
+                com_velocity: ComVelocity::Kinematic,
+                ..PhaseStage::default()
+            };
+            let kin = detect(&t, &kin_stage, 70.0, 9.81);
+            let (f, k) = (err(&fused), err(&kin));
+            eprintln!(
+                "rise {rise} s, onset / standing (frames): fused {f:+.2?}, kinematic {k:+.2?}"
+            );
+            assert!(
+                fused
+                    .notes
+                    .iter()
+                    .any(|n| n.contains("integrated plate forces above")),
+                "{:?}",
+                fused.notes
+            );
+            assert!(
+                kin.notes
+                    .iter()
+                    .any(|n| n.contains("kinematic (pipeline setting)"))
+            );
+            assert!(f.0.abs() <= 0.5 && f.1.abs() <= 0.5, "fused {f:?}");
+            assert!(
+                f.0.abs().max(f.1.abs()) < k.0.abs().max(k.1.abs()),
+                "fused {f:?} vs kinematic {k:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn plates_that_miss_a_support_fall_back_to_the_kinematic_velocity() {
+        let (mut t, _) = noisy_markers_exact_plates(2.7);
+        // A 40 N, 1.5 Hz push the plates do not see (a hand on an armrest).
+        for (k, r) in t.residual_force[2].iter_mut().enumerate() {
+            *r += 40.0 * (2.0 * std::f64::consts::PI * 1.5 * k as f64 / 100.0).sin();
+        }
+        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        assert!(
+            p.notes
+                .iter()
+                .any(|n| n.contains("a support the plates miss")),
+            "{:?}",
+            p.notes
+        );
+        let kin_stage = PhaseStage {
+            com_velocity: ComVelocity::Kinematic,
+            ..PhaseStage::default()
+        };
+        let kin = detect(&t, &kin_stage, 70.0, 9.81);
+        assert_eq!(p.com_speed, kin.com_speed);
+        // No seat plate: kinematic too.
+        let mut seatless = t.clone();
+        seatless
+            .plates
+            .retain(|pl| pl.body.as_deref() != Some("pelvis"));
+        let q = detect(&seatless, &PhaseStage::default(), 70.0, 9.81);
+        assert!(
+            q.notes
+                .iter()
+                .any(|n| n.contains("no seat plate: the plates do not measure")),
+            "{:?}",
+            q.notes
+        );
     }
 
     #[test]

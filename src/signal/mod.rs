@@ -20,6 +20,8 @@
 //! * [`level_span`] — the stretch of a signal above a level around a peak, ends
 //!   interpolated between samples, short dips bridged (movement start and end from a
 //!   speed threshold).
+//! * [`complementary_velocity`] — a measured velocity below a crossover, the integral
+//!   of a force-derived acceleration above it (COM speed from markers and plates).
 //! * [`SmoothingSpline`] — a natural cubic smoothing spline (Reinsch form, banded
 //!   LDLᵀ solve, Hutchinson–de Hoog trace), smoothing chosen by generalised
 //!   cross-validation (Woltring's GCVSPL criterion), a given λ, or an equivalent cut-off;
@@ -51,6 +53,7 @@
 
 mod butterworth;
 mod derivative;
+mod fusion;
 mod level_span;
 mod residual;
 mod runs;
@@ -64,6 +67,7 @@ pub use derivative::{
     first_derivative, first_derivative_columns, first_derivative_into, second_derivative,
     second_derivative_columns, second_derivative_into,
 };
+pub use fusion::complementary_velocity;
 pub use level_span::{LevelSpan, climb_to_peak, level_span};
 pub use residual::{ResidualAnalysis, ResidualConfig, residual_analysis};
 pub use runs::finite_runs;

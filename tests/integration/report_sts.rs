@@ -605,14 +605,14 @@ fn real_vaila_trials_without_a_seat_plate_degrade_gracefully() {
 
 /// The phase rule on sessions the shipped one does not cover: other seeds (rise
 /// durations, per-trial variation, noise draws), a short light and a tall heavy
-/// subject (the tall one's slow rise ends most gently: the largest standing errors),
-/// at the shipped 1.5 mm marker noise. Generated here by `biodyn synth sts`.
-/// At 3 mm the slow trials' standing instant is noise-limited (up to 5.7 frames
-/// for the tall subject; docs/methods/report.md §1).
+/// subject (the tall one's slow rise ends most gently), at the shipped 1.5 mm marker
+/// noise and at 3 mm. Generated here by `biodyn synth sts`. With the kinematic COM
+/// velocity alone the 3 mm tall session's slow standing was 5.7 frames off; the
+/// plate-force fusion keeps it within 0.4 (docs/methods/report.md §1).
 #[test]
 fn phase_boundaries_match_the_events_across_seeds_and_subjects() {
     let work = tmpdir("seeds");
-    let cases: [(&str, &[&str]); 3] = [
+    let cases: [(&str, &[&str]); 4] = [
         ("seed4", &["--seed", "4"]),
         (
             "female",
@@ -621,6 +621,19 @@ fn phase_boundaries_match_the_events_across_seeds_and_subjects() {
             ],
         ),
         ("tall", &["--seed", "4", "--mass", "98", "--height", "1.95"]),
+        (
+            "tall_3mm",
+            &[
+                "--seed",
+                "4",
+                "--mass",
+                "98",
+                "--height",
+                "1.95",
+                "--noise-mm",
+                "3",
+            ],
+        ),
     ];
     let mut all = Vec::new();
     let mut worst: f64 = 0.0;
@@ -648,5 +661,7 @@ fn phase_boundaries_match_the_events_across_seeds_and_subjects() {
         all.join("\n")
     );
     eprintln!("{report}");
-    assert!(worst <= 2.0, "{report}");
+    // Within 2 frames is the requirement; the fused COM velocity keeps these within
+    // 0.4, so 1 frame catches a regression of the fusion.
+    assert!(worst <= 1.0, "{report}");
 }
