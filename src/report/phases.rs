@@ -2,6 +2,10 @@
 //! vertical load, the feet load and the whole-body COM velocity, with the thresholds
 //! of the pipeline's `[phases]` section. Rules (`docs/methods/report.md`):
 //!
+//! * **COM velocity** — the kinematic one below `fusion_crossover_hz` and the integral
+//!   of the plate-force acceleration `a_COM − residual/m` above it
+//!   ([`complementary_velocity`]), when a seat plate and floor plates measure every
+//!   support and the correction stays at marker-noise size; else the kinematic one;
 //! * **rise anchor** — the frame of the largest upward COM velocity `v_z` (a trial may
 //!   also hold a sit-down or a walk; the rise is the movement that lifts the COM); the
 //!   rise peak is the top of the COM-speed hump the anchor is on ([`climb_to_peak`]);
