@@ -13,6 +13,7 @@ use super::figures::{self, Context, Figure};
 use super::phases::{Phase, Status};
 use super::sts::{Align, ComparisonRow, GROUPS, SummaryRow, TrialAnalysis};
 use super::svg::{condition_colour, hex};
+use crate::pipeline::config::ComVelocity;
 use crate::pipeline::runner::Plan;
 
 /// Escape text for HTML.
@@ -623,11 +624,18 @@ impl StsPage<'_> {
         .collect();
         let _ = write!(
             h,
-            "<section id=\"phases\"><h2>1. Phases</h2><p>Seed 001 §2.2: initial seated equilibrium; transient 1 (rising, thighs still on the seat); transient 2 (rising without seat contact); final standing equilibrium. Thresholds from the pipeline's <code>[phases]</code>: seat-off when the seat load falls below {} N; the rise from the COM speed reaching {} % of its peak to standing, where it falls below that again; quiet below {} m/s; phases at least {} s.</p>{}<h3>Phase durations by condition (complete phases only)</h3>{}<h3>Per trial</h3>{}</section>",
+            "<section id=\"phases\"><h2>1. Phases</h2><p>Seed 001 §2.2: initial seated equilibrium; transient 1 (rising, thighs still on the seat); transient 2 (rising without seat contact); final standing equilibrium. Thresholds from the pipeline's <code>[phases]</code>: seat-off when the seat load falls below {} N; the rise from the COM speed reaching {} % of its peak to standing, where it falls below that again; quiet below {} m/s; phases at least {} s. COM velocity: {}.</p>{}<h3>Phase durations by condition (complete phases only)</h3>{}<h3>Per trial</h3>{}</section>",
             ph.seat_off_fz_n,
             100.0 * ph.rise_com_speed_fraction,
             ph.quiet_com_speed_m_s,
             ph.min_phase_s,
+            match ph.com_velocity {
+                ComVelocity::Fused => format!(
+                    "kinematic below {} Hz and the integrated plate forces above, where a seat plate and floor plates measure every support (each trial's notes say which velocity was used)",
+                    ph.fusion_crossover_hz
+                ),
+                ComVelocity::Kinematic => "kinematic (from the markers)".to_string(),
+            },
             fig("fig-phases"),
             self.cond_table("tab-durations", "phase", &phase_rows),
             self.phase_table()
