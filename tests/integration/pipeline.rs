@@ -272,6 +272,54 @@ fn stages_reproduce_exact_inverse_dynamics() {
         worst = worst.max(Vector3::new(dx[r], dy[r], dz[r]).norm());
     }
     assert!(worst < 1e-6, "exact markers fit to {worst:e} m");
+    // Every segment's (and the whole body's) COM velocity and acceleration in the com
+    // table are the time derivatives of its COM position there: central differences
+    // of the positions agree to their O(dt²) error.
+    let com = table("com");
+    let (cframe, cbody) = (col(com, "frame"), strs(com, "body"));
+    let Column::I64(cframe) = cframe else {
+        panic!("frame column")
+    };
+    let pos = ["x", "y", "z"].map(|c| f64s(com, c));
+    let vel = ["vx", "vy", "vz"].map(|c| f64s(com, c));
+    let acc = ["ax", "ay", "az"].map(|c| f64s(com, c));
+    let mut by_body: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for r in 0..com.n_rows() {
+        let rows = by_body
+            .entry(cbody[r])
+            .or_insert_with(|| vec![usize::MAX; n]);
+        rows[cframe[r] as usize] = r;
+    }
+    assert_eq!(by_body.len(), nb + 1, "whole + every body");
+    let (mut worst_v, mut worst_a): (f64, f64) = (0.0, 0.0);
+    for (body, rows) in &by_body {
+        assert!(
+            rows.iter().all(|&r| r != usize::MAX),
+            "{body}: a frame is missing"
+        );
+        let (mut peak_v, mut peak_a, mut err_v, mut err_a) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for k in 3..n - 3 {
+            for c in 0..3 {
+                let p = |j: usize| pos[c][rows[j]];
+                let fd_v = (p(k + 1) - p(k - 1)) * fs / 2.0;
+                let fd_a = (p(k + 1) - 2.0 * p(k) + p(k - 1)) * fs * fs;
+                err_v = err_v.max((vel[c][rows[k]] - fd_v).abs());
+                err_a = err_a.max((acc[c][rows[k]] - fd_a).abs());
+                peak_v = peak_v.max(vel[c][rows[k]].abs());
+                peak_a = peak_a.max(acc[c][rows[k]].abs());
+            }
+        }
+        worst_v = worst_v.max(err_v / peak_v.max(0.05));
+        worst_a = worst_a.max(err_a / peak_a.max(0.5));
+        assert!(
+            err_v <= 0.01 * peak_v.max(0.05) && err_a <= 0.02 * peak_a.max(0.5),
+            "{body}: COM velocity error {err_v:.2e} m/s (peak {peak_v:.3}), acceleration {err_a:.2e} m/s² (peak {peak_a:.3})"
+        );
+    }
+    eprintln!(
+        "exact pipeline: COM v, a vs central differences of the COM positions, worst {:.2e} / {:.2e} of peak",
+        worst_v, worst_a
+    );
     // Tables are tidy and complete: frame × body for com, plates + global + feet for cop.
     assert_eq!(table("com").n_rows(), n * (nb + 1));
     assert_eq!(table("cop").n_rows(), n * 3);
