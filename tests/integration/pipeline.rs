@@ -766,3 +766,73 @@ fn unloaded_plate_frames_are_zeroed_before_filtering_and_the_raw_force_is_kept()
         }
     }
 }
+
+/// `body = "auto"` on a recording with plate geometry: the two floor plates go to the
+/// feet standing on them and the seat plate to the pelvis sitting on it, the evidence
+/// (contact-point hits per body) is recorded, and the ankle moments equal those of
+/// the explicit assignment.
+#[test]
+fn auto_plate_assignment_finds_the_feet_and_the_seat() {
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/sts_session");
+    let trial = std::fs::read(sample.join("fast_1.c3d")).unwrap();
+    let run = |tag: &str, bodies: [&str; 3]| -> (PathBuf, serde_json::Value) {
+        let plates: String = bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| format!("[[plate]]\nnumber = {}\nbody = \"{b}\"\n", i + 1))
+            .collect();
+        let dir = session(tag, &plates, &[("fast_1.c3d", trial.clone())]);
+        let out = dir.join("out");
+        let o = bin()
+            .arg("run")
+            .arg(&dir)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("fast_1/summary.json")).unwrap(),
+        )
+        .unwrap();
+        (out.join("fast_1"), summary)
+    };
+    let (auto_dir, auto) = run("plates-auto", ["auto", "auto", "auto"]);
+    let plates = auto["plates"].as_array().unwrap();
+    let body = |i: usize| plates[i]["body"].as_str().unwrap_or("none").to_string();
+    eprintln!("auto assignment: {plates:?}");
+    // The generator seats the pelvis on plate 3 (its contact points outnumber each
+    // thigh's 2:1 over the seat).
+    assert_eq!(
+        [body(0), body(1), body(2)],
+        ["foot_l", "foot_r", "pelvis"].map(String::from)
+    );
+    for p in plates {
+        assert_eq!(p["how"], "auto");
+        let evidence = p["evidence"].as_array().unwrap();
+        assert!(!evidence.is_empty(), "{p}");
+        assert_eq!(evidence[0][0].as_str(), p["body"].as_str(), "{p}");
+    }
+    // The feet carry the same wrenches either way: the ankle moments agree.
+    let (given_dir, _) = run("plates-given", ["foot_l", "foot_r", "pelvis"]);
+    let ankle = |dir: &Path| -> Vec<f64> {
+        let t = Table::read_parquet(&dir.join("joint_loads.parquet")).unwrap();
+        let (j, e) = (strs(&t, "joint"), strs(&t, "expressed_in"));
+        let my = f64s(&t, "my");
+        (0..t.n_rows())
+            .filter(|&r| j[r] == "ankle_l" && e[r] == "parent")
+            .map(|r| my[r])
+            .collect()
+    };
+    let (a, g) = (ankle(&auto_dir), ankle(&given_dir));
+    assert!(!a.is_empty() && a.len() == g.len());
+    assert!(
+        a.iter()
+            .zip(&g)
+            .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    );
+}
