@@ -269,7 +269,9 @@ pub fn sts_report(session_dir: &Path, opts: &StsOptions) -> Result<StsOutcome, R
         }
         match TrialData::load(&p.out_dir.join(&t.name)) {
             Ok(d) => {
-                let ph = detect(&d, cfg, mass, g);
+                // The model's mass: the residual is m a_COM − ΣF − m g of that model
+                // (equal to the subject's for the scaled sts13 models).
+                let ph = detect(&d, cfg, p.model.total_mass(), g);
                 let sk = pose::Skeleton::new(&p.model, &d, &session_notes);
                 trials.push(TrialAnalysis::new(d, ph, mass, Some(sk)));
             }

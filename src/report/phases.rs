@@ -335,9 +335,9 @@ fn running_median5(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Largest RMS difference (m/s) between the fused and the kinematic COM velocity
-/// that is still marker noise; more means the plates miss a support (a hand on an
-/// armrest, an unassigned plate) or the model's mass is far off.
+/// Largest RMS difference (m/s) over any 1 s between the fused and the kinematic COM
+/// velocity that is still marker noise; more means the plates miss a support (a hand
+/// on an armrest, an unassigned plate) or the model's mass is far off.
 const MAX_FUSION_CORRECTION_M_S: f64 = 0.02;
 
 /// The COM velocity the rules use (m/s, lab, per axis) and a note saying which.
@@ -385,20 +385,26 @@ fn velocity_for_rules(
             );
         }
     };
-    let n = t.n_frames().max(1);
-    let ss: f64 = (0..3)
-        .map(|a| {
-            (0..t.n_frames())
-                .map(|k| (fused[a][k] - t.com.v[a][k]).powi(2))
-                .sum::<f64>()
-        })
-        .sum();
-    let rms = (ss / n as f64).sqrt();
-    if !(rms <= MAX_FUSION_CORRECTION_M_S) {
+    // The correction's RMS over the trial and its largest RMS over any 1 s window (a
+    // missed support during the rise alone must not be diluted by quiet stretches).
+    let n = t.n_frames();
+    let sq: Vec<f64> = (0..n)
+        .map(|k| (0..3).map(|a| (fused[a][k] - t.com.v[a][k]).powi(2)).sum())
+        .collect();
+    let rms = (sq.iter().sum::<f64>() / n.max(1) as f64).sqrt();
+    let w = (t.rate_hz.round() as usize).clamp(1, n.max(1));
+    let mut window: f64 = sq[..w.min(n)].iter().sum();
+    let mut worst = window;
+    for k in w..n {
+        window += sq[k] - sq[k - w];
+        worst = worst.max(window);
+    }
+    let worst_rms = (worst.max(0.0) / w as f64).sqrt();
+    if !(worst_rms <= MAX_FUSION_CORRECTION_M_S) {
         return (
             kinematic(),
             format!(
-                "COM velocity for the phase rules: kinematic (the plate forces change it by {rms:.3} m/s RMS above {fc} Hz, more than marker noise: a support the plates miss?)"
+                "COM velocity for the phase rules: kinematic (the plate forces change it by up to {worst_rms:.3} m/s RMS over 1 s above {fc} Hz, more than marker noise: a support the plates miss, or a wrong model mass?)"
             ),
         );
     }
@@ -406,14 +412,16 @@ fn velocity_for_rules(
     (
         [x, y, z],
         format!(
-            "COM velocity for the phase rules: kinematic below {fc} Hz, integrated plate forces above (correction {:.1} mm/s RMS)",
-            1e3 * rms
+            "COM velocity for the phase rules: kinematic below {fc} Hz, integrated plate forces above (correction {:.1} mm/s RMS, at most {:.1} over 1 s)",
+            1e3 * rms,
+            1e3 * worst_rms
         ),
     )
 }
 
-/// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` and `g` (m/s²)
-/// for the seat-load estimate.
+/// Detect the phases of trial `t` with the thresholds `p`; `mass_kg` (the mass of
+/// the model the pipeline solved with, which its root residual refers to) and `g`
+/// (m/s²) for the fused COM velocity and the seat-load estimate.
 pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhases {
     let n = t.n_frames();
     let time = &t.time;
@@ -1035,6 +1043,24 @@ mod tests {
         assert!(d.abs() <= 2.0, "{d:+.2} frames; {:?}", p.notes);
     }
 
+    /// The rules on the trial's kinematic COM velocity (tests that edit `com.v` alone,
+    /// without a matching `com.a` and residual, test the rules, not the fusion).
+    fn detect_kinematic(t: &TrialData) -> TrialPhases {
+        let stage = PhaseStage {
+            com_velocity: ComVelocity::Kinematic,
+            ..PhaseStage::default()
+        };
+        let p = detect(t, &stage, 70.0, 9.81);
+        assert!(
+            p.notes
+                .iter()
+                .any(|n| n.contains("kinematic (pipeline setting)")),
+            "{:?}",
+            p.notes
+        );
+        p
+    }
+
     #[test]
     fn a_missing_frame_a_pause_or_a_walk_off_keep_the_onset() {
         let d = |b: &Option<Boundary>, truth: f64| (b.as_ref().unwrap().time_s - truth) * 100.0;
@@ -1044,7 +1070,7 @@ mod tests {
         for c in 0..3 {
             t.com.v[c][k] = f64::NAN;
         }
-        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let p = detect_kinematic(&t);
         assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
         assert!(d(&p.standing, standing).abs() <= 2.0);
         assert!(p.notes.iter().any(|n| n.contains("interpolated")));
@@ -1058,7 +1084,7 @@ mod tests {
         for c in 0..3 {
             t.com.v[c][a..b].fill(0.0);
         }
-        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let p = detect_kinematic(&t);
         assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
         assert!(d(&p.standing, standing).abs() <= 2.0);
         assert!(
@@ -1078,7 +1104,7 @@ mod tests {
             let hump = (std::f64::consts::PI * u).sin().powi(2);
             t.com.v[0][k] = t.com.v[0][k].max(0.06) + 1.34 * hump;
         }
-        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let p = detect_kinematic(&t);
         assert!(d(&p.onset, onset).abs() <= 2.0, "{:?}", p.notes);
         assert!(p.standing.is_none(), "{:?}", p.standing);
         assert_eq!(p.span(Phase::Transient1).status, Status::Complete);
@@ -1234,7 +1260,7 @@ mod tests {
                 t.com.v[0][k] += 0.030 * (std::f64::consts::PI * u).sin().powi(2);
             }
         }
-        let p = detect(&t, &PhaseStage::default(), 70.0, 9.81);
+        let p = detect_kinematic(&t);
         let d = (p.standing.as_ref().unwrap().time_s - standing) * 100.0;
         eprintln!("standing with an adjustment after it: {d:+.2} frames");
         assert!(d.abs() <= 2.0, "{d:+.2} frames; {:?}", p.notes);

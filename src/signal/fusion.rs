@@ -79,9 +79,13 @@ mod tests {
         let v_true: Vec<f64> = t.iter().map(|&x| 0.3 * (w * x).sin()).collect();
         let bias = 0.2; // m/s²
         let accel: Vec<f64> = t.iter().map(|&x| 0.3 * w * (w * x).cos() + bias).collect();
-        // Deterministic pseudo-noise, mostly above 1 Hz.
-        let noise: Vec<f64> = (0..n)
-            .map(|k| 0.01 * ((k as f64 * 2.3).sin() + (k as f64 * 0.9).cos()))
+        // Noise like that of a 4 Hz-filtered marker velocity: 2.5 and 3.5 Hz.
+        let noise: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                let f = |hz: f64, ph: f64| (2.0 * std::f64::consts::PI * hz * x + ph).sin();
+                0.01 * (f(2.5, 0.3) + f(3.5, 1.1))
+            })
             .collect();
         let v_meas: Vec<f64> = v_true.iter().zip(&noise).map(|(v, e)| v + e).collect();
         let fused = complementary_velocity(&v_meas, &accel, fs, 1.0).unwrap();
@@ -94,7 +98,7 @@ mod tests {
                 .sqrt()
         };
         let (before, after) = (rms(&v_meas), rms(&fused));
-        assert!(after < 0.1 * before, "RMS error {before} → {after}");
+        assert!(after < 0.15 * before, "RMS error {before} → {after}");
         // Exact data in, exact data out (up to the integration rule).
         let exact = complementary_velocity(&v_true, &accel, fs, 1.0).unwrap();
         assert!(rms(&exact) < 2e-4, "{}", rms(&exact));

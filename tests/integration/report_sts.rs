@@ -367,6 +367,19 @@ fn phase_boundary_errors(session: &Path, out: &Path) -> (f64, Vec<String>) {
             (ev("Movement end") - ev("Standing")) * rate,
         ));
     }
+    // With the seat plate every support is measured: each trial's rules used the COM
+    // velocity fused with the plate forces (a sign or mass slip in the residual would
+    // push the correction past marker noise and fall back to the kinematic one).
+    let html = std::fs::read_to_string(out.join("sts_report.html")).unwrap();
+    let fused = html
+        .matches("COM velocity for the phase rules: kinematic below")
+        .count();
+    assert_eq!(
+        fused,
+        cfg["trial"].as_array().unwrap().len(),
+        "{}: not every trial used the fused COM velocity",
+        session.display()
+    );
     (worst, lines)
 }
 
