@@ -362,7 +362,7 @@ fn velocity_for_rules(
     if !supports_measured {
         return (
             kinematic(),
-            "COM velocity for the phase rules: kinematic (no seat plate: the plates do not measure every support before seat-off)".into(),
+            "COM velocity for the phase rules: kinematic (no seat plate or no floor plate: the plates do not measure every support)".into(),
         );
     }
     let fc = p.fusion_crossover_hz;
@@ -1240,7 +1240,7 @@ mod tests {
         assert!(
             q.notes
                 .iter()
-                .any(|n| n.contains("no seat plate: the plates do not measure")),
+                .any(|n| n.contains("no seat plate or no floor plate")),
             "{:?}",
             q.notes
         );
