@@ -463,6 +463,47 @@ fn synthetic_session_report_opens_and_matches_its_tables_and_events() {
         for (k, (a, b)) in curve.iter().zip(&gre).enumerate() {
             assert!((a - b).abs() < 1e-9 * b, "{name} frame {k}: {a} vs {b}");
         }
+        // The feet COP end to end: the load-weighted mean of the two floor plates' COPs
+        // (coplanar plates at z = 0), and inside the base of support that the solved
+        // model's foot contact points span (the generator keeps each foot's COP inside
+        // its contact area).
+        let cop = Table::read_parquet(&dir.join("cop.parquet")).unwrap();
+        let (plate, cframe) = (strs(&cop, "plate"), value_col(&cop, "frame"));
+        let (cx, cy, cfz) = (
+            value_col(&cop, "x"),
+            value_col(&cop, "y"),
+            value_col(&cop, "fz"),
+        );
+        let bos = value_col(&cop, "bos_distance");
+        let mut per_frame: BTreeMap<usize, BTreeMap<&str, usize>> = BTreeMap::new();
+        for r in 0..cop.n_rows() {
+            per_frame
+                .entry(cframe[r] as usize)
+                .or_default()
+                .insert(plate[r].as_str(), r);
+        }
+        let mut inside_min = f64::INFINITY;
+        for (k, rows) in &per_frame {
+            let (f1, f2, feet) = (rows["FP1"], rows["FP2"], rows["feet"]);
+            let w = cfz[f1] + cfz[f2];
+            for (c, got) in [(&cx, cx[feet]), (&cy, cy[feet])] {
+                let want = (cfz[f1] * c[f1] + cfz[f2] * c[f2]) / w;
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "{name} frame {k}: feet COP {got} vs {want}"
+                );
+            }
+            assert!(
+                bos[feet] > 0.0,
+                "{name} frame {k}: feet COP outside, {}",
+                bos[feet]
+            );
+            inside_min = inside_min.min(bos[feet]);
+        }
+        eprintln!(
+            "{name}: feet COP at least {:.1} mm inside the base of support",
+            1e3 * inside_min
+        );
     }
     let boundaries = format!(
         "phase boundaries: worst {worst:.2} frames\n{}",
