@@ -22,17 +22,20 @@ pub struct ComSeries {
 impl ComSeries {
     /// Speed |v| per frame (m/s).
     pub fn speed(&self) -> Vec<f64> {
-        (0..self.v[0].len())
-            .map(|k| (self.v[0][k].powi(2) + self.v[1][k].powi(2) + self.v[2][k].powi(2)).sqrt())
-            .collect()
+        norms(&self.v)
     }
 
     /// |a| per frame (m/s²).
     pub fn accel_norm(&self) -> Vec<f64> {
-        (0..self.a[0].len())
-            .map(|k| (self.a[0][k].powi(2) + self.a[1][k].powi(2) + self.a[2][k].powi(2)).sqrt())
-            .collect()
+        norms(&self.a)
     }
+}
+
+/// The Euclidean norm per frame of a vector series stored per axis.
+pub fn norms(x: &[Vec<f64>; 3]) -> Vec<f64> {
+    (0..x[0].len())
+        .map(|k| (x[0][k].powi(2) + x[1][k].powi(2) + x[2][k].powi(2)).sqrt())
+        .collect()
 }
 
 /// One force plate of the trial (from the `cop` table and `summary.json`).

@@ -35,7 +35,7 @@
 use crate::pipeline::config::{ComVelocity, PhaseStage};
 use crate::signal::{LevelSpan, climb_to_peak, complementary_velocity, level_span};
 
-use super::data::TrialData;
+use super::data::{TrialData, norms};
 
 /// The four phases of seed 001 §2.2 (and the two transients together).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -440,10 +440,7 @@ pub fn detect(t: &TrialData, p: &PhaseStage, mass_kg: f64, g: f64) -> TrialPhase
     let (velocity, velocity_note) =
         velocity_for_rules(t, p, seat.is_some() && !floor.is_empty(), mass_kg);
     notes.push(velocity_note);
-    let speed_raw: Vec<f64> = (0..n)
-        .map(|k| (velocity[0][k].powi(2) + velocity[1][k].powi(2) + velocity[2][k].powi(2)).sqrt())
-        .collect();
-    let (speed, filled) = fill_short_gaps(&speed_raw, max_gap);
+    let (speed, filled) = fill_short_gaps(&norms(&velocity), max_gap);
     if filled > 0 {
         notes.push(format!(
             "COM speed missing in {filled} frame(s) (unsolved frames): interpolated across gaps of up to 0.25 s for the phase rules"
@@ -892,6 +889,24 @@ mod tests {
         assert!((t0 - 1.4571).abs() < 1.5e-4, "{t0}");
     }
 
+    /// Deterministic pseudo-Gaussian noise, SD 1 (sum of 12 uniforms of an LCG).
+    fn gaussian(seed: &mut u64) -> f64 {
+        let mut s = 0.0;
+        for _ in 0..12 {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s += (*seed >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        s - 6.0
+    }
+
+    /// The minimum-jerk polynomial 10u³ − 15u⁴ + 6u⁵, held at 0 and 1 outside [0, 1].
+    fn mj(u: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+    }
+
     /// A trial with a minimum-jerk rise: forward COM motion from the onset, upward from
     /// 20 % of the rise, seat load `F0 (1 − (u/u_so)²)` until seat-off; noisy COM
     /// positions and seat force filtered as the pipeline does (6 Hz zero-phase) and
@@ -902,22 +917,8 @@ mod tests {
         let (fs, n, t0, m, g) = (100.0, 600, 1.003, 70.0, 9.81);
         let so = t0 + 0.35 * rise_s;
         let end = t0 + rise_s;
-        let mj = |u: f64| {
-            let u = u.clamp(0.0, 1.0);
-            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-        };
         let mut seed = 12345u64;
-        let mut noise = || {
-            // Sum of uniforms ≈ Gaussian, SD 1.
-            let mut s = 0.0;
-            for _ in 0..12 {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                s += (seed >> 11) as f64 / (1u64 << 53) as f64;
-            }
-            s - 6.0
-        };
+        let mut noise = || gaussian(&mut seed);
         let time: Vec<f64> = (0..n).map(|k| k as f64 / fs).collect();
         // Noise-free speed: d/du of the minimum-jerk polynomial is 30 u² (1 − u)².
         let dmj = |u: f64, dur: f64| {
@@ -1128,22 +1129,9 @@ mod tests {
         let ux = |t: f64| (t - t0) / dx;
         let uz = |t: f64| (t - t0 - 0.2 * rise_s) / dz;
         let mut seed = 987654321u64;
-        let mut noise = || {
-            let mut s = 0.0;
-            for _ in 0..12 {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                s += (seed >> 11) as f64 / (1u64 << 53) as f64;
-            }
-            s - 6.0
-        };
+        let mut noise = || gaussian(&mut seed);
         let f = Butterworth::new(ButterworthSpec::lowpass(2, 6.0).zero_phase_3db(), fs).unwrap();
         let d = |v: &[f64]| first_derivative(v, fs).unwrap();
-        let mj = |u: f64| {
-            let u = u.clamp(0.0, 1.0);
-            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-        };
         let x: Vec<f64> = t
             .time
             .iter()
