@@ -3,8 +3,8 @@
 use nalgebra::{DVector, Matrix2, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::kinematics::{joint_velocity, placements_step};
-use crate::model::{Data, Model};
-use crate::spatial::{Force, Motion};
+use crate::model::{Data, JointKind, Model};
+use crate::spatial::{Force, Motion, mat3_mul, skew};
 
 use super::ExternalWrench;
 
@@ -73,69 +73,76 @@ pub fn aba_with_gravity<'d>(
         let b = &model.bodies[i];
         let j = &b.joint;
         let nv = j.nv();
+        if let (JointKind::Spherical, Some(p)) = (&j.kind, b.parent) {
+            spherical_step(data, i, p, [ts[j.idx_v], ts[j.idx_v + 1], ts[j.idx_v + 2]]);
+            continue;
+        }
         let ia = data.art_inertia[i];
         let pa = data.art_bias[i].to_vector();
-        let mut u = [Force::ZERO; 6];
+        // U = I^A S (columns), D = Sᵀ U, u = τ − Sᵀ p^A.
+        let mut u = [Vector6::zeros(); 6];
+        subspace_columns(&j.kind, &data.subspace[i], &ia, &mut u);
         let mut d = Matrix6::zeros();
         let mut uvec = [0.0; 6];
         for k in 0..nv {
-            let s = data.subspace[i][k].to_vector();
-            u[k] = Force::from_vector(&(ia * s));
-        }
-        for k in 0..nv {
-            for l in 0..nv {
-                d[(k, l)] = data.subspace[i][k].dot(&u[l]);
+            for l in k..nv {
+                let dkl = project(&j.kind, &data.subspace[i], k, &u[l]);
+                d[(k, l)] = dkl;
+                d[(l, k)] = dkl;
             }
-            uvec[k] = ts[j.idx_v + k] - data.subspace[i][k].to_vector().dot(&pa);
+            uvec[k] = ts[j.idx_v + k] - project(&j.kind, &data.subspace[i], k, &pa);
         }
         let dinv = invert_block(&d, nv);
-        data.aba_u[i] = u;
-        data.aba_dinv[i] = dinv;
-        data.aba_uvec[i] = uvec;
-        if let Some(p) = b.parent {
-            // Ia = IA − U D⁻¹ Uᵀ ; pa = pA + Ia c + U D⁻¹ u
-            let mut ia_red = ia;
-            let mut pa_corr = Vector6::zeros();
-            for k in 0..nv {
-                let uk = u[k].to_vector();
-                let mut w = Vector6::zeros();
-                let mut s = 0.0;
-                for l in 0..nv {
-                    w += u[l].to_vector() * dinv[(l, k)];
-                    s += dinv[(k, l)] * uvec[l];
-                }
-                ia_red -= w * uk.transpose();
-                pa_corr += uk * s;
+        // W = U D⁻¹ and D⁻¹ u, kept for the forward pass.
+        let mut w = [Vector6::zeros(); 6];
+        let mut dinv_u = [0.0; 6];
+        for k in 0..nv {
+            for l in 0..nv {
+                w[k] += u[l] * dinv[(l, k)];
+                dinv_u[k] += dinv[(k, l)] * uvec[l];
             }
-            let pa_red = pa + ia_red * data.a_local[i].to_vector() + pa_corr;
-            let x = data.parent_m_body[i].to_inverse_motion_matrix();
-            data.art_inertia[p] += x.transpose() * ia_red * x;
+        }
+        data.aba_w[i] = w;
+        data.aba_dinv_u[i] = dinv_u;
+        if let Some(p) = b.parent {
+            // Ia = IA − W Uᵀ (symmetric) ; pa = pA + Ia c + W u.
+            let mut ia_red = ia;
+            for c in 0..6 {
+                for r in c..6 {
+                    let mut x = 0.0;
+                    for k in 0..nv {
+                        x += w[k][r] * u[k][c];
+                    }
+                    ia_red[(r, c)] -= x;
+                    if r != c {
+                        ia_red[(c, r)] = ia_red[(r, c)];
+                    }
+                }
+            }
+            let mut pa_red = pa + ia_red * data.a_local[i].to_vector();
+            for k in 0..nv {
+                pa_red += w[k] * uvec[k];
+            }
+            data.art_inertia[p] += data.parent_m_body[i].act_inertia_matrix(&ia_red);
             let pa_parent = data.parent_m_body[i].act_force(&Force::from_vector(&pa_red));
             data.art_bias[p] += pa_parent;
         }
     }
-    // Pass 3: accelerations, forward.
+    // Pass 3: accelerations, forward: q̈ = D⁻¹ u − Wᵀ a′ with a′ the parent's
+    // acceleration carried over plus c.
     let a_world = Motion::new(-gravity_world, Vector3::zeros());
     for i in 0..nb {
         let b = &model.bodies[i];
         let j = &b.joint;
-        let nv = j.nv();
         let a_parent = match b.parent {
             Some(p) => data.a_local[p],
             None => a_world,
         };
         let ap = data.parent_m_body[i].inv_act_motion(&a_parent) + data.a_local[i];
         let apv = ap.to_vector();
-        let mut rhs = [0.0; 6];
-        for k in 0..nv {
-            rhs[k] = data.aba_uvec[i][k] - data.aba_u[i][k].to_vector().dot(&apv);
-        }
         let mut ai = ap;
-        for k in 0..nv {
-            let mut qdd = 0.0;
-            for l in 0..nv {
-                qdd += data.aba_dinv[i][(k, l)] * rhs[l];
-            }
+        for k in 0..j.nv() {
+            let qdd = data.aba_dinv_u[i][k] - data.aba_w[i][k].dot(&apv);
             data.ddq[j.idx_v + k] = qdd;
             ai += data.subspace[i][k] * qdd;
         }
@@ -147,6 +154,102 @@ pub fn aba_with_gravity<'d>(
         data.a_local[i] = data.a_local[i] - g_local;
     }
     &data.ddq
+}
+
+/// Pass 2 for a spherical joint (a rotation about the body origin, `S = [0; 1]`).
+///
+/// With `I^A = [[M, Hᵀ], [H, J]]` the general step collapses: `U = [Hᵀ; J]`, `D = J`,
+/// `W = U D⁻¹ = [K; 1]` with `K = Hᵀ J⁻¹`, and the inertia passed to the parent has
+/// only a linear block, `I^a = [[M − K H, 0], [0, 0]]` (a ball joint transmits no
+/// rotational inertia); the bias passed on is `p^a = [p_f + (M − K H) c_lin + K u; τ]`
+/// (all the moment crosses the joint as the joint torque). In the parent, the block
+/// `Mr` rotates to `M_a = R Mr Rᵀ` and shifts to `H_a = [t]× M_a`, `J_a = −[t]× M_a [t]×`.
+/// About a third of the general step's arithmetic.
+#[inline(always)]
+fn spherical_step(data: &mut Data, i: usize, p: usize, tau: [f64; 3]) {
+    let ia = &data.art_inertia[i];
+    let m: Matrix3<f64> = ia.fixed_view::<3, 3>(0, 0).into_owned();
+    let h: Matrix3<f64> = ia.fixed_view::<3, 3>(3, 0).into_owned();
+    let jm: Matrix3<f64> = ia.fixed_view::<3, 3>(3, 3).into_owned();
+    let jinv = jm.try_inverse().unwrap_or_else(Matrix3::zeros);
+    let pf = data.art_bias[i].f;
+    let pn = data.art_bias[i].n;
+    let u = Vector3::new(tau[0], tau[1], tau[2]) - pn;
+    let k = h.transpose() * jinv;
+    let mr = m - k * h;
+    let dinv_u = jinv * u;
+    // W columns: [K e_k; e_k].
+    let mut w = [Vector6::zeros(); 6];
+    for (c, wc) in w.iter_mut().enumerate().take(3) {
+        let kc = k.column(c);
+        *wc = Vector6::new(kc[0], kc[1], kc[2], 0.0, 0.0, 0.0);
+        wc[3 + c] = 1.0;
+    }
+    data.aba_w[i] = w;
+    data.aba_dinv_u[i] = [dinv_u.x, dinv_u.y, dinv_u.z, 0.0, 0.0, 0.0];
+    let c_lin = data.a_local[i].lin;
+    let pa_red = Force {
+        f: pf + mr * c_lin + k * u,
+        n: Vector3::new(tau[0], tau[1], tau[2]),
+    };
+    let x = &data.parent_m_body[i];
+    let m_a = mat3_mul(&mat3_mul(&x.rot, &mr), &x.rot.transpose());
+    let tx = skew(&x.trans);
+    let h_a = mat3_mul(&tx, &m_a);
+    let j_a = -mat3_mul(&h_a, &tx);
+    let pa_parent = x.act_force(&pa_red);
+    let ip = &mut data.art_inertia[p];
+    for c in 0..3 {
+        for r in 0..3 {
+            ip[(r, c)] += m_a[(r, c)];
+            ip[(3 + r, c)] += h_a[(r, c)];
+            ip[(c, 3 + r)] += h_a[(r, c)];
+            ip[(3 + r, 3 + c)] += j_a[(r, c)];
+        }
+    }
+    data.art_bias[p] += pa_parent;
+}
+
+/// The columns `I^A s_k` of `U = I^A S`, through the constant subspaces of the common
+/// joints (a spherical joint's `U` is the angular half of `I^A`).
+#[inline(always)]
+fn subspace_columns(
+    kind: &JointKind,
+    s: &[Motion; 6],
+    ia: &Matrix6<f64>,
+    out: &mut [Vector6<f64>; 6],
+) {
+    match kind {
+        JointKind::Free => {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = ia.column(k).into_owned();
+            }
+        }
+        JointKind::Spherical => {
+            for (k, o) in out.iter_mut().enumerate().take(3) {
+                *o = ia.column(3 + k).into_owned();
+            }
+        }
+        JointKind::Revolute { axis } => {
+            out[0] = ia.fixed_view::<6, 3>(0, 3) * axis.into_inner();
+        }
+        _ => {
+            for k in 0..kind.nv() {
+                out[k] = ia * s[k].to_vector();
+            }
+        }
+    }
+}
+
+/// `s_kᵀ f` for a force 6-vector `f` (`[force; moment]`).
+#[inline(always)]
+fn project(kind: &JointKind, s: &[Motion; 6], k: usize, f: &Vector6<f64>) -> f64 {
+    match kind {
+        JointKind::Free => f[k],
+        JointKind::Spherical => f[3 + k],
+        JointKind::Revolute { axis } => axis.x * f[3] + axis.y * f[4] + axis.z * f[5],
+        _ => s[k].to_vector().dot(f),
+    }
 }
 
 /// Inverse of the top-left `n × n` block of `d` (n ∈ {0, 1, 2, 3, 6}), returned in the

@@ -16,7 +16,11 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
         placements_step(model, data, i, qs);
         data.composite[i] = model.bodies[i].inertia;
     }
-    data.mass_matrix.fill(0.0);
+    // Only the entries of a joint and its ancestors are written; the rest are
+    // structural zeros from `Data::new` (the field is private to keep them so). Zeroing
+    // the whole 42 × 42 matrix and its bounds-checked (r, c) index were 60 % of the
+    // instructions (callgrind); the writes below index the column-major slice.
+    let n = model.nv();
     let mut col = [0.0; 6];
     for i in (0..nb).rev() {
         let ji = &model.bodies[i].joint;
@@ -24,9 +28,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
         for k in 0..ji.nv() {
             f[k] = data.composite[i].mul_motion(&data.subspace[i][k]);
             project(model, data, i, &f[k], &mut col);
-            for l in 0..ji.nv() {
-                data.mass_matrix[(ji.idx_v + l, ji.idx_v + k)] = col[l];
-            }
+            let m = data.mass_matrix.as_mut_slice();
+            let c0 = (ji.idx_v + k) * n + ji.idx_v;
+            m[c0..c0 + ji.nv()].copy_from_slice(&col[..ji.nv()]);
         }
         // Walk up the tree carrying the columns of this joint.
         let mut j = i;
@@ -37,9 +41,11 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
             }
             for k in 0..ji.nv() {
                 project(model, data, p, &f[k], &mut col);
-                for l in 0..jp.nv() {
-                    data.mass_matrix[(jp.idx_v + l, ji.idx_v + k)] = col[l];
-                    data.mass_matrix[(ji.idx_v + k, jp.idx_v + l)] = col[l];
+                let m = data.mass_matrix.as_mut_slice();
+                let (r, c) = (jp.idx_v, ji.idx_v + k);
+                m[c * n + r..c * n + r + jp.nv()].copy_from_slice(&col[..jp.nv()]);
+                for (l, &x) in col.iter().enumerate().take(jp.nv()) {
+                    m[(r + l) * n + c] = x;
                 }
             }
             j = p;

@@ -1,6 +1,6 @@
 //! Per-thread scratch space and results of the algorithms.
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
 
 use super::Model;
 use crate::spatial::{Force, Inertia, Motion, Transform};
@@ -35,8 +35,11 @@ pub struct Data {
     pub tau: DVector<f64>,
     /// Nonlinear effects `h(q, v)` (Coriolis, centrifugal, gravity), size nv.
     pub nle: DVector<f64>,
-    /// Joint-space mass matrix `M(q)` (CRBA output, full symmetric), nv × nv.
-    pub mass_matrix: DMatrix<f64>,
+    /// Joint-space mass matrix `M(q)` (CRBA output, full symmetric), nv × nv. Private so
+    /// that its structural zeros (entries of two joints neither of which is the other's
+    /// ancestor) stay zero: CRBA writes only the other entries. Read it through
+    /// [`Data::mass_matrix`] or CRBA's return value.
+    pub(crate) mass_matrix: DMatrix<f64>,
     /// Forward-dynamics accelerations (ABA output), size nv.
     pub ddq: DVector<f64>,
     /// Composite (subtree) inertias in body frames (CRBA).
@@ -45,12 +48,10 @@ pub struct Data {
     pub(crate) art_inertia: Vec<Matrix6<f64>>,
     /// Articulated bias forces (ABA).
     pub(crate) art_bias: Vec<Force>,
-    /// `U = I^A S` columns (ABA).
-    pub(crate) aba_u: Vec<[Force; 6]>,
-    /// `D⁻¹ = (Sᵀ U)⁻¹` (ABA), top-left nv × nv block used.
-    pub(crate) aba_dinv: Vec<Matrix6<f64>>,
-    /// `u = τ − Sᵀ p^A` (ABA).
-    pub(crate) aba_uvec: Vec<[f64; 6]>,
+    /// Columns of `W = U D⁻¹` with `U = I^A S`, `D = Sᵀ U` (ABA), `[linear; angular]`.
+    pub(crate) aba_w: Vec<[Vector6<f64>; 6]>,
+    /// `D⁻¹ u` with `u = τ − Sᵀ p^A` (ABA).
+    pub(crate) aba_dinv_u: Vec<[f64; 6]>,
     /// World-frame motion-subspace columns, `[linear; angular]` at the world origin,
     /// 6 × nv (filled by `compute_joint_jacobians`).
     pub jacobian_world: DMatrix<f64>,
@@ -71,6 +72,11 @@ pub struct Data {
 }
 
 impl Data {
+    /// The joint-space mass matrix of the last [`crba`](crate::dynamics::crba) call.
+    pub fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass_matrix
+    }
+
     /// Allocate all buffers for `model`.
     pub fn new(model: &Model) -> Self {
         let nb = model.nbodies();
@@ -92,9 +98,8 @@ impl Data {
             composite: vec![Inertia::ZERO; nb],
             art_inertia: vec![Matrix6::zeros(); nb],
             art_bias: vec![Force::ZERO; nb],
-            aba_u: vec![[Force::ZERO; 6]; nb],
-            aba_dinv: vec![Matrix6::zeros(); nb],
-            aba_uvec: vec![[0.0; 6]; nb],
+            aba_w: vec![[Vector6::zeros(); 6]; nb],
+            aba_dinv_u: vec![[0.0; 6]; nb],
             jacobian_world: DMatrix::zeros(6, nv),
             zero_v: DVector::zeros(nv),
             world_needed: vec![false; nb],

@@ -30,6 +30,7 @@ pub use force::Force;
 pub use inertia::Inertia;
 pub use motion::Motion;
 pub use transform::Transform;
+pub(crate) use transform::mat3_mul;
 
 use nalgebra::{Matrix3, Vector3};
 

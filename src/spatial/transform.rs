@@ -120,6 +120,29 @@ impl Transform {
         }
     }
 
+    /// Express a 6×6 spatial inertia given in `b` (rigid or articulated; ordering
+    /// `[linear; angular]`, about `b`'s origin) in `a`, about `a`'s origin:
+    /// `aXb⁻ᵀ I bXa`, in 3 × 3 blocks.
+    ///
+    /// With `I = [[M, Hᵀ], [H, J]]`, the blocks are first rotated (`R B Rᵀ`), then
+    /// shifted to `a`'s origin: `H_a = H' + [t]× M'`, `J_a = J' + [t]× H_aᵀ − H' [t]×`.
+    /// About a quarter of the work of the two dense 6 × 6 products.
+    pub fn act_inertia_matrix(&self, i: &Matrix6<f64>) -> Matrix6<f64> {
+        let rot = |b: Matrix3<f64>| mat3_mul(&mat3_mul(&self.rot, &b), &self.rot.transpose());
+        let m = rot(i.fixed_view::<3, 3>(0, 0).into_owned());
+        let h = rot(i.fixed_view::<3, 3>(3, 0).into_owned());
+        let j = rot(i.fixed_view::<3, 3>(3, 3).into_owned());
+        let tx = skew(&self.trans);
+        let h_a = h + mat3_mul(&tx, &m);
+        let j_a = j + mat3_mul(&tx, &h_a.transpose()) - mat3_mul(&h, &tx);
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&m);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&h_a);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&h_a.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&j_a);
+        out
+    }
+
     /// The 6×6 motion transform `[R, [t]×R; 0, R]` (ordering `[linear; angular]`).
     pub fn to_motion_matrix(&self) -> Matrix6<f64> {
         let mut x = Matrix6::zeros();

@@ -403,3 +403,30 @@ fn frame_velocities_accelerations_and_parent_wrenches_are_consistent() {
         }
     }
 }
+
+/// `Transform::act_inertia_matrix` (block form used by ABA) equals the dense
+/// `bXaᵀ I bXa` on arbitrary symmetric 6 × 6 matrices (articulated inertias are not
+/// rigid), and `Inertia::transformed` on rigid ones.
+#[test]
+fn block_inertia_transform_matches_dense_and_rigid_forms() {
+    let mut rng = StdRng::seed_from_u64(41);
+    for _ in 0..20 {
+        let a_m_b = Transform::new(rand_rot(&mut rng), rand_vec3(&mut rng, 0.8));
+        let mut i6 = nalgebra::Matrix6::<f64>::zeros();
+        for r in 0..6 {
+            for c in 0..=r {
+                let x = rng.random_range(-2.0..2.0);
+                i6[(r, c)] = x;
+                i6[(c, r)] = x;
+            }
+        }
+        let x = a_m_b.to_inverse_motion_matrix();
+        let dense = x.transpose() * i6 * x;
+        let block = a_m_b.act_inertia_matrix(&i6);
+        assert!((dense - block).abs().max() < 1e-12 * (1.0 + dense.abs().max()));
+        let rigid = rand_inertia(&mut rng);
+        let via_block = a_m_b.act_inertia_matrix(&rigid.to_matrix());
+        let via_rigid = rigid.transformed(&a_m_b).to_matrix();
+        assert!((via_block - via_rigid).abs().max() < 1e-12 * (1.0 + via_rigid.abs().max()));
+    }
+}
