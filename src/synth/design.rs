@@ -55,6 +55,14 @@ pub struct StsDesign {
     /// constant deceleration that would stop it at its standing position (negative:
     /// braking).
     pub com_seat_off: (f64, f64, f64),
+    /// Braking pulse of the centre of mass after seat-off (fast rises; `None`: the COM
+    /// path goes straight from its seat-off state to rest): `(δu, γ)` puts a knot `δu`
+    /// of the rise after seat-off whose acceleration is `γ` times the constant
+    /// deceleration of `com_seat_off` (negative: braking), reached from the seat-off
+    /// acceleration at a constant jerk. The feet then take the body's weight while the
+    /// COM brakes hard, and their centre of pressure sweeps forward within a few tenths
+    /// of a second, as in a fast momentum-transfer rise.
+    pub com_brake: Option<(f64, f64)>,
     /// Hip centres at seat-off: forward drift since onset (m) and velocity (m/s).
     pub hip_seat_off: (f64, f64),
     /// Peak pelvis angle (rad) and its time (fraction of the rise).
@@ -72,6 +80,11 @@ pub struct StsDesign {
     /// Seat load while seated as a fraction of body weight (`None`: from the static
     /// balance of the seated posture with the nominal COPs).
     pub seat_fraction: Option<f64>,
+    /// Exponent `p` of the seat unloading `1 − uᵖ` between rise onset (`u = 0`) and
+    /// seat-off (`u = 1`): 2 spreads it over the flexion phase; a larger `p` keeps the
+    /// load on the seat longer and drops it at seat-off at the rate `p` times the mean
+    /// one (the feet take up the body weight abruptly).
+    pub seat_unload_power: f64,
     /// Left foot's share of the feet's vertical force.
     pub left_share: f64,
     /// Medial shear on each foot as a fraction of its vertical force.
@@ -120,18 +133,28 @@ impl StsDesign {
             // at 1.6 times its mean flexion-phase speed, braking.
             Condition::Fast => (0.38, 0.349, (0.122, 1.62, -0.856), (0.012, 0.22), 1.0, 1.0),
         };
+        // A fast rise (issue 14) brakes the COM hard just after seat-off while the seat
+        // unloads abruptly and the arms swing forward: the feet's COP sweeps 100–150 mm
+        // forward within 0.3 s and the ankle moment peaks sharply (docs/methods/synth.md
+        // §3, "Fast rises").
+        let (brake, seat_power, arms) = match condition {
+            Condition::Slow => (None, 2.0, (deg(-28.0), deg(-30.0))),
+            Condition::Fast => (Some((0.06, -1.5)), 4.0, (deg(-50.0), deg(-60.0))),
+        };
         StsDesign {
             seated,
             standing,
             com_seat_off: com,
+            com_brake: brake,
             hip_seat_off: hip,
             pelvis_peak: (deg(10.6), u_peak),
             head_peak: deg(-16.0),
-            arm_peak: (deg(-28.0), deg(-30.0)),
+            arm_peak: arms,
             seat_off_u: u_so,
             hip_x_end_u: hx,
             hip_z_end_u: hz,
             seat_fraction: None,
+            seat_unload_power: seat_power,
             left_share: 0.51,
             medial_shear: 0.03,
             foot_cop_x: 0.0355,
@@ -359,19 +382,37 @@ impl StsDesign {
             knee,
             knee_from_s: t_so,
             seated_hip_z: h0.1,
-            com_x: Profile::new(
-                "com_x",
-                vec![
-                    Knot::rest(onset_s, x0),
-                    Knot {
-                        t: t_so,
-                        p: xs,
-                        v: vs,
-                        a: acs,
-                    },
-                    Knot::rest(end, x1),
-                ],
-            )?,
+            com_x: Profile::new("com_x", {
+                let so = Knot {
+                    t: t_so,
+                    p: xs,
+                    v: vs,
+                    a: acs,
+                };
+                let mut knots = vec![Knot::rest(onset_s, x0), so];
+                if let Some((du, gamma)) = self.com_brake {
+                    // Constant jerk from the seat-off acceleration to the braking one.
+                    let d = du * rise_s;
+                    let ab = gamma * vs * vs / (2.0 * (x1 - xs));
+                    let kb = Knot {
+                        t: t_so + d,
+                        p: xs + vs * d + d * d * (2.0 * acs + ab) / 6.0,
+                        v: vs + d * (acs + ab) / 2.0,
+                        a: ab,
+                    };
+                    if !(kb.t < end && kb.p < x1 && kb.v > 0.0) {
+                        return Err(SynthError::Design {
+                            what: format!(
+                                "COM braking knot at {:.3} s ({:.3} m, {:.2} m/s) must come before the end of the rise ({end:.3} s), behind the standing COM ({x1:.3} m) and still moving forward",
+                                kb.t, kb.p, kb.v
+                            ),
+                        });
+                    }
+                    knots.push(kb);
+                }
+                knots.push(Knot::rest(end, x1));
+                knots
+            })?,
         };
         let times = MovementTimes {
             start_s: onset_s,

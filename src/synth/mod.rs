@@ -45,7 +45,7 @@ pub use sts::{
 pub enum Condition {
     /// Self-selected slow rise (≈ 2.5–3 s).
     Slow,
-    /// Fast rise (≈ 1.2–1.5 s).
+    /// Fast rise (≈ 1.1–1.4 s).
     Fast,
 }
 

@@ -20,11 +20,13 @@ use crate::model::{Data, FrameKind, Model};
 use crate::signal::{climb_to_peak, level_span};
 use crate::spatial::Force;
 
-/// Seat load over time: `s₀ m g` while seated, `s₀ m g (1 − u²)` from rise onset
-/// (`u = 0`) to seat-off (`u = 1`), zero after.
+/// Seat load over time: `s₀ m g` while seated, `s₀ m g (1 − uᵖ)` from rise onset
+/// (`u = 0`) to seat-off (`u = 1`), zero after (`p` = [`StsDesign::seat_unload_power`]:
+/// 2 slow; larger for a fast rise, whose seat unloads late and abruptly).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SeatLoad {
     pub(crate) seated_n: f64,
+    pub(crate) power: f64,
     pub(crate) onset_s: f64,
     pub(crate) seat_off_s: f64,
 }
@@ -37,7 +39,7 @@ impl SeatLoad {
             self.seated_n
         } else {
             let u = (t - self.onset_s) / (self.seat_off_s - self.onset_s);
-            self.seated_n * (1.0 - u * u)
+            self.seated_n * (1.0 - u.powf(self.power))
         }
     }
 }

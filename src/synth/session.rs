@@ -3,13 +3,20 @@
 //!
 //! Per-trial seeds are `1000 · seed + k` (k = 0 static, 1–4 the rises, in file
 //! order); rise durations are drawn from the session seed, uniformly in 2.6–2.9 s
-//! (slow) and 1.30–1.40 s (fast) for a 1.75 m subject, scaled by `√(height / 1.75 m)`
+//! (slow) and 1.10–1.40 s (fast) for a 1.75 m subject, scaled by `√(height / 1.75 m)`
 //! (see [`froude`]), inside the ranges the nominal designs are verified for.
 
 use super::rng::Rng;
 use super::sts::{StsSpec, SynthTrial, froude, generate, generate_static};
 use super::{Condition, SynthError};
 use crate::model::builtin::Subject;
+
+/// Range of the slow rise durations of a session for a 1.75 m subject (s).
+pub const SLOW_RISE_S: (f64, f64) = (2.6, 2.9);
+
+/// Range of the fast rise durations of a session for a 1.75 m subject (s): down to
+/// 1.1 s, the fastest rise the fast design is verified for (docs/methods/synth.md).
+pub const FAST_RISE_S: (f64, f64) = (1.10, 1.40);
 
 /// Static trial duration (s).
 pub const STATIC_DURATION_S: f64 = 2.0;
@@ -44,10 +51,10 @@ pub fn plan(subject: Subject, seed: u64, marker_noise_m: f64) -> Vec<PlannedTria
     };
     make(0, "static", None, None);
     for (k, name, cond, (lo, hi)) in [
-        (1, "slow_1", Condition::Slow, (2.6, 2.9)),
-        (2, "slow_2", Condition::Slow, (2.6, 2.9)),
-        (3, "fast_1", Condition::Fast, (1.30, 1.40)),
-        (4, "fast_2", Condition::Fast, (1.30, 1.40)),
+        (1, "slow_1", Condition::Slow, SLOW_RISE_S),
+        (2, "slow_2", Condition::Slow, SLOW_RISE_S),
+        (3, "fast_1", Condition::Fast, FAST_RISE_S),
+        (4, "fast_2", Condition::Fast, FAST_RISE_S),
     ] {
         let r = froude(&subject) * (lo + (hi - lo) * rng.uniform());
         make(k, name, Some(cond), Some(r));

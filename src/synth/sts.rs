@@ -95,6 +95,7 @@ pub fn generate_with_design(spec: &StsSpec, design: &StsDesign) -> Result<SynthT
         layout,
         seat: Some(SeatLoad {
             seated_n,
+            power: design.seat_unload_power,
             onset_s: times.start_s,
             seat_off_s: times.seat_off_s,
         }),

@@ -48,7 +48,7 @@ pub struct StsSpec {
 }
 
 impl StsSpec {
-    /// Defaults for `condition`: rise 2.7 s (slow) or 1.35 s (fast) for a 1.75 m
+    /// Defaults for `condition`: rise 2.7 s (slow) or 1.25 s (fast) for a 1.75 m
     /// subject, scaled by `√(height / 1.75 m)` (Froude scaling: `sts13` scales its
     /// geometry with stature, so rises of any height are then dynamically similar);
     /// 1 s holds, 1.5 mm marker noise, 0.5 N / 0.1 N·m plate noise, 100 Hz markers,
@@ -60,7 +60,7 @@ impl StsSpec {
             rise_duration_s: froude(&subject)
                 * match condition {
                     Condition::Slow => 2.7,
-                    Condition::Fast => 1.35,
+                    Condition::Fast => 1.25,
                 },
             seated_hold_s: 1.0,
             standing_hold_s: 1.0,
