@@ -83,7 +83,7 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
             cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Auto);
             cfg.forces.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Auto);
         }
-        "gcv" => {
+        "gcv" | "gcvband" => {
             cfg.markers.cutoff_hz = CutoffSetting::Hz(0.0);
             cfg.forces.cutoff_hz = CutoffSetting::Hz(0.0);
             gcv = true;
@@ -92,6 +92,20 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
             cfg.markers.cutoff_hz = CutoffSetting::Hz(arg(1));
             cfg.forces.cutoff_hz = CutoffSetting::Hz(arg(1));
             post = Some(arg(2));
+        }
+        "postauto" => {
+            cfg.markers.cutoff_hz = CutoffSetting::Hz(arg(1));
+            cfg.forces.cutoff_hz = CutoffSetting::Hz(arg(1));
+            post = Some(-1.0);
+        }
+        "gcvpipe" => {
+            cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Gcv);
+            cfg.forces.cutoff_hz = CutoffSetting::Hz(arg(1));
+        }
+        "gcvq" => {
+            cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Gcv);
+            cfg.markers.filter = biodyn::pipeline::config::FilterTarget::Coordinates;
+            cfg.forces.cutoff_hz = CutoffSetting::Hz(arg(1));
         }
         "pipeline" => {}
         other => panic!("unknown scheme {other}"),
@@ -117,6 +131,7 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
     let mut targets =
         marker_targets(&model, &trial, "synth", &rename, &Matrix3::identity()).unwrap();
     let fs = targets.rate_hz;
+    let mut cutoffs = Vec::new();
     if gcv {
         let (n, m) = (targets.n_frames, targets.n_markers());
         let mut sp = biodyn::signal::SmoothingSpline::new(fs).unwrap();
@@ -127,39 +142,78 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
                 for k in 0..n {
                     x[k] = targets.positions[k * m + c][a];
                 }
-                sp.smooth_into(
-                    &x,
-                    biodyn::signal::SplineSmoothing::Gcv,
-                    &mut s,
-                    &mut d1,
-                    &mut d2,
-                )
-                .unwrap();
+                let fit = sp
+                    .smooth_into(
+                        &x,
+                        biodyn::signal::SplineSmoothing::Gcv,
+                        &mut s,
+                        &mut d1,
+                        &mut d2,
+                    )
+                    .unwrap();
+                cutoffs.push(fit.cutoff_hz);
                 for k in 0..n {
                     targets.positions[k * m + c][a] = s[k];
                 }
             }
         }
     }
-    let raw: Vec<PlateSeries> =
+    let mut raw: Vec<PlateSeries> =
         biodyn::pipeline::contacts::plates_from_trial(&trial, &Matrix3::identity(), "synth")
             .unwrap();
+    if parts[0] == "gcvband" && !cutoffs.is_empty() {
+        cutoffs.sort_by(f64::total_cmp);
+        let fc = cutoffs[cutoffs.len() / 2];
+        if std::env::var("VERBOSE").is_ok() {
+            println!("    median GCV cut-off {fc:.2} Hz (range {:.2}–{:.2})", cutoffs[0], cutoffs[cutoffs.len() - 1]);
+        }
+        biodyn::pipeline::contacts::zero_unloaded(&mut raw, 20.0);
+        if fc < 0.4 * fs {
+        let n = raw[0].len();
+        let mut sp = biodyn::signal::SmoothingSpline::new(fs).unwrap();
+        let (mut x, mut y, mut d1, mut d2) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for p in raw.iter_mut() {
+            for series in [&mut p.force, &mut p.moment_origin] {
+                for a in 0..3 {
+                    for k in 0..n {
+                        x[k] = series[k][a];
+                    }
+                    sp.smooth_into(&x, biodyn::signal::SplineSmoothing::Cutoff(fc), &mut y, &mut d1, &mut d2)
+                        .unwrap();
+                    for k in 0..n {
+                        series[k][a] = y[k];
+                    }
+                }
+            }
+        }
+        }
+    }
     let mut s = solve_prepared(&inp, targets, RawLoads::Series(raw), 0.0, Default::default())
         .expect("pipeline");
+    let mut chosen_all: Vec<f64> = Vec::new();
     if let Some(fout) = post {
-        let f = lp(fout, fs);
+        let f = lp(fout.max(1.0), fs);
         let n = s.dynamics.tau.len();
         let nv = model.nv();
         let mut x = vec![0.0; n];
+        let mut chosen = Vec::new();
         for c in 0..nv {
             for k in 0..n {
                 x[k] = s.dynamics.tau[k][c];
             }
-            filter_series(&f, &mut x);
+            if fout < 0.0 {
+                let r = biodyn::signal::residual_analysis(&x, fs, &Default::default()).unwrap();
+                chosen.push(r.cutoff_hz);
+                filter_series(&lp(r.cutoff_hz, fs), &mut x);
+            } else {
+                filter_series(&f, &mut x);
+            }
             for k in 0..n {
                 s.dynamics.tau[k][c] = x[k];
             }
         }
+        chosen_all = chosen;
         for a in 0..3 {
             for k in 0..n {
                 x[k] = s.dynamics.residual[k].0[a];
@@ -171,6 +225,9 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
         }
     }
     let mut out = Vec::new();
+    if std::env::var("VERBOSE").is_ok() && !chosen_all.is_empty() {
+        println!("    output cut-offs (Hz, sagittal dof) {}", JOINTS.iter().map(|j| { let b = model.joint_index(j).unwrap(); format!("{j} {:.1}", chosen_all[model.bodies()[b].joint.idx_v + 1]) }).collect::<Vec<_>>().join(", "));
+    }
     for j in JOINTS {
         let b = model.joint_index(j).unwrap();
         let iv = model.bodies()[b].joint.idx_v;

@@ -17,22 +17,28 @@ pub const BUILTIN_PIPELINES: &[(&str, &str)] = &[
     ("gait", include_str!("../../pipelines/gait.toml")),
 ];
 
-/// A marker or force cut-off: a frequency (Hz, 0 = off) or `"auto"`.
+/// A marker or force cut-off: a frequency (Hz, 0 = off), `"auto"` or (markers only)
+/// `"gcv"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum CutoffSetting {
     /// Given frequency (Hz).
     Hz(f64),
-    /// `"auto"`: Winter's residual analysis.
+    /// `"auto"`: Winter's residual analysis; `"gcv"`: GCV smoothing spline.
     Word(AutoWord),
 }
 
-/// The word `auto`.
+/// The words a cut-off may be instead of a frequency.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AutoWord {
-    /// Choose by residual analysis.
+    /// Choose by residual analysis (Winter); for the forces: the markers' cut-off.
     Auto,
+    /// Markers only: every marker coordinate smoothed by the cubic smoothing spline
+    /// whose smoothing minimises generalised cross-validation (Woltring), each run
+    /// between gaps on its own — a per-signal, data-chosen band instead of one
+    /// cut-off (`docs/methods/signal.md` §7).
+    Gcv,
 }
 
 /// Where the kinematic low-pass filter is applied.
@@ -279,6 +285,11 @@ impl PipelineConfig {
             {
                 return bad(format!("{what} = {f}: give a frequency ≥ 0 Hz or \"auto\""));
             }
+        }
+        if self.forces.cutoff_hz == CutoffSetting::Word(AutoWord::Gcv) {
+            return bad(
+                "forces.cutoff_hz = \"gcv\": the GCV spline is for markers; give the plates a frequency (Hz), 0 or \"auto\" (the markers' cut-off)".into(),
+            );
         }
         if !(self.forces.cop_threshold_n.is_finite() && self.forces.cop_threshold_n > 0.0) {
             return bad(format!(

@@ -1,9 +1,18 @@
-//! The pipeline's zero-phase low-pass: one definition for markers, coordinates and
-//! plate loads, so that motion and loads keep the same band and the same end handling.
+//! The pipeline's smoothing of motion and loads.
+//!
+//! * [`lowpass`] — the zero-phase low-pass: one definition for markers, coordinates
+//!   and plate loads, so that motion and loads keep the same band and end handling.
+//! * [`gcv_smooth_targets`] — `[markers] cutoff_hz = "gcv"`: each marker coordinate
+//!   smoothed by the GCV cubic smoothing spline, its band chosen from its own data.
 
-use crate::signal::{Butterworth, ButterworthSpec, EndPadding, SignalError};
+use crate::signal::{
+    Butterworth, ButterworthSpec, EndPadding, SignalError, SmoothingSpline, SplineSmoothing,
+    finite_runs,
+};
 
 use super::config::EndPaddingSetting;
+use super::error::{PipelineError, Stage};
+use super::markers::MarkerTargets;
 
 /// What a [`lowpass`] filters: smooth motion or loads that may step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,4 +52,85 @@ pub fn lowpass(
             f.with_padding(EndPadding::trend_for_cutoff(degree, cutoff_hz, rate_hz))
         }
     })
+}
+
+/// What [`gcv_smooth_targets`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GcvOutcome {
+    /// Median over the fitted runs of the spline's equivalent cut-off (Hz: where its
+    /// interior gain is ½, like a 2nd-order Butterworth applied forward and backward).
+    pub median_cutoff_hz: f64,
+    /// Smallest and largest equivalent cut-off (Hz).
+    pub cutoff_range_hz: (f64, f64),
+    /// Runs fitted.
+    pub runs: usize,
+    /// Samples dropped (NaN) because their run between gaps was shorter than 5.
+    pub dropped_samples: usize,
+}
+
+/// Smooth every marker coordinate of `t` in place with the natural cubic smoothing
+/// spline whose λ minimises the GCV score (Woltring 1986; `signal::SmoothingSpline`),
+/// each run between gaps on its own. A coordinate that holds still gets a heavy
+/// smoothing, a fast one a light one, and noise-free data come back (almost)
+/// unchanged: the band follows the data instead of one cut-off for all. Runs shorter
+/// than 5 samples become gaps. Positions in m; `file` names errors.
+pub fn gcv_smooth_targets(t: &mut MarkerTargets, file: &str) -> Result<GcvOutcome, PipelineError> {
+    let (n, m) = (t.n_frames, t.n_markers());
+    let err = |e: SignalError| PipelineError::trial(file, Stage::Ik, format!("GCV spline: {e}"));
+    let mut spline = SmoothingSpline::new(t.rate_hz).map_err(err)?;
+    let (mut x, mut s, mut d1, mut d2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut cutoffs = Vec::new();
+    let mut dropped = 0;
+    for i in 0..m {
+        for a in 0..3 {
+            for k in 0..n {
+                x[k] = t.positions[k * m + i][a];
+            }
+            s.fill(f64::NAN);
+            for r in finite_runs(&x) {
+                if r.len() < 5 {
+                    dropped += r.len();
+                    continue;
+                }
+                let fit = spline
+                    .smooth_into(
+                        &x[r.clone()],
+                        SplineSmoothing::Gcv,
+                        &mut s[r.clone()],
+                        &mut d1[r.clone()],
+                        &mut d2[r],
+                    )
+                    .map_err(|e| {
+                        PipelineError::trial(
+                            file,
+                            Stage::Ik,
+                            format!("GCV spline of marker {}: {e}", t.names[i]),
+                        )
+                    })?;
+                cutoffs.push(fit.cutoff_hz);
+            }
+            for k in 0..n {
+                t.positions[k * m + i][a] = s[k];
+            }
+        }
+    }
+    cutoffs.sort_by(f64::total_cmp);
+    let median = cutoffs.get(cutoffs.len() / 2).copied().unwrap_or(f64::NAN);
+    Ok(GcvOutcome {
+        median_cutoff_hz: median,
+        cutoff_range_hz: (
+            cutoffs.first().copied().unwrap_or(f64::NAN),
+            cutoffs.last().copied().unwrap_or(f64::NAN),
+        ),
+        runs: cutoffs.len(),
+        dropped_samples: dropped,
+    })
+}
+
+/// The `marker_cutoff_rule` text of a GCV run (summary and provenance).
+pub fn gcv_rule(g: &GcvOutcome) -> String {
+    format!(
+        "GCV smoothing spline per coordinate: equivalent cut-off median {:.2} Hz (range {:.2}–{:.2} Hz over {} runs)",
+        g.median_cutoff_hz, g.cutoff_range_hz.0, g.cutoff_range_hz.1, g.runs
+    )
 }

@@ -15,7 +15,7 @@ use crate::kinematics::{
     calibrate_segment_lengths, mean_frame, tangent_derivatives, track,
 };
 use crate::model::{Data, JointKind, Model};
-use crate::signal::{FilterWorkspace, ShortRunPolicy};
+use crate::signal::{FilterWorkspace, ShortRunPolicy, SmoothingSpline, SplineSmoothing};
 
 /// How marker positions on the segments are calibrated.
 #[derive(Debug, Clone, Copy)]
@@ -230,7 +230,8 @@ pub fn solve(
 }
 
 /// Zero-phase low-pass of the configuration trajectory (2nd order, −3 dB at
-/// `cutoff_hz` after both passes), for pipelines that filter coordinates after IK
+/// `cutoff_hz` after both passes; `cutoff_hz < 0`: the GCV smoothing spline of each
+/// coordinate, `[markers] cutoff_hz = "gcv"`), for pipelines that filter coordinates after IK
 /// instead of markers before it. Quaternion blocks are made sign-continuous, filtered
 /// component-wise and renormalised (to first order the same as filtering in the
 /// tangent space for the smooth, slow rotations of human motion); invalid frames split
@@ -246,12 +247,18 @@ pub fn filter_coordinates(
     file: &str,
 ) -> Result<usize, PipelineError> {
     let n = q.len();
-    if cutoff_hz <= 0.0 || n <= 3 * 9 {
+    if cutoff_hz == 0.0 || n <= 3 * 9 {
         return Ok(0);
     }
-    let f = lowpass(cutoff_hz, rate_hz, padding, Signal::Motion).map_err(|e| {
-        PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
-    })?;
+    // cutoff_hz < 0: the GCV spline per coordinate (`[markers] cutoff_hz = "gcv"`).
+    let gcv = cutoff_hz < 0.0;
+    let f = lowpass(if gcv { 1.0 } else { cutoff_hz }, rate_hz, padding, Signal::Motion)
+        .map_err(|e| {
+            PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
+        })?;
+    let mut spline = SmoothingSpline::new(rate_hz)
+        .map_err(|e| PipelineError::trial(file, Stage::Derivatives, e.to_string()))?;
+    let (mut d1, mut d2) = (vec![0.0; n], vec![0.0; n]);
     // Quaternion sign continuity (q and −q are the same rotation).
     for b in model.bodies() {
         let j = &b.joint;
@@ -276,10 +283,21 @@ pub fn filter_coordinates(
         for k in 0..n {
             x[k] = if valid[k] { q[k][c] } else { f64::NAN };
         }
-        let rep = f
-            .filtfilt_gaps_into(&x, &mut y, &mut ws, ShortRunPolicy::KeepRaw)
-            .map_err(|e| PipelineError::trial(file, Stage::Derivatives, e.to_string()))?;
+        let rep = if gcv {
+            spline.smooth_gaps_into(&x, SplineSmoothing::Gcv, &mut y, &mut d1, &mut d2)
+        } else {
+            f.filtfilt_gaps_into(&x, &mut y, &mut ws, ShortRunPolicy::KeepRaw)
+        }
+        .map_err(|e| PipelineError::trial(file, Stage::Derivatives, e.to_string()))?;
         raw += rep.short_samples;
+        if gcv {
+            // Runs under 5 samples come back NaN: keep them raw.
+            for k in 0..n {
+                if !y[k].is_finite() {
+                    y[k] = x[k];
+                }
+            }
+        }
         for k in 0..n {
             if valid[k] {
                 q[k][c] = y[k];
