@@ -152,6 +152,16 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
                     )
                     .unwrap();
                 cutoffs.push(fit.cutoff_hz);
+                if parts.len() > 1 && parts[0] == "gcv" {
+                    sp.smooth_into(
+                        &x,
+                        biodyn::signal::SplineSmoothing::Lambda(fit.lambda * arg(1)),
+                        &mut s,
+                        &mut d1,
+                        &mut d2,
+                    )
+                    .unwrap();
+                }
                 for k in 0..n {
                     targets.positions[k * m + c][a] = s[k];
                 }
@@ -165,32 +175,48 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
         cutoffs.sort_by(f64::total_cmp);
         let fc = cutoffs[cutoffs.len() / 2];
         if std::env::var("VERBOSE").is_ok() {
-            println!("    median GCV cut-off {fc:.2} Hz (range {:.2}–{:.2})", cutoffs[0], cutoffs[cutoffs.len() - 1]);
+            println!(
+                "    median GCV cut-off {fc:.2} Hz (range {:.2}–{:.2})",
+                cutoffs[0],
+                cutoffs[cutoffs.len() - 1]
+            );
         }
         biodyn::pipeline::contacts::zero_unloaded(&mut raw, 20.0);
         if fc < 0.4 * fs {
-        let n = raw[0].len();
-        let mut sp = biodyn::signal::SmoothingSpline::new(fs).unwrap();
-        let (mut x, mut y, mut d1, mut d2) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for p in raw.iter_mut() {
-            for series in [&mut p.force, &mut p.moment_origin] {
-                for a in 0..3 {
-                    for k in 0..n {
-                        x[k] = series[k][a];
-                    }
-                    sp.smooth_into(&x, biodyn::signal::SplineSmoothing::Cutoff(fc), &mut y, &mut d1, &mut d2)
+            let n = raw[0].len();
+            let mut sp = biodyn::signal::SmoothingSpline::new(fs).unwrap();
+            let (mut x, mut y, mut d1, mut d2) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            for p in raw.iter_mut() {
+                for series in [&mut p.force, &mut p.moment_origin] {
+                    for a in 0..3 {
+                        for k in 0..n {
+                            x[k] = series[k][a];
+                        }
+                        sp.smooth_into(
+                            &x,
+                            biodyn::signal::SplineSmoothing::Cutoff(fc),
+                            &mut y,
+                            &mut d1,
+                            &mut d2,
+                        )
                         .unwrap();
-                    for k in 0..n {
-                        series[k][a] = y[k];
+                        for k in 0..n {
+                            series[k][a] = y[k];
+                        }
                     }
                 }
             }
         }
-        }
     }
-    let mut s = solve_prepared(&inp, targets, RawLoads::Series(raw), 0.0, Default::default())
-        .expect("pipeline");
+    let mut s = solve_prepared(
+        &inp,
+        targets,
+        RawLoads::Series(raw),
+        0.0,
+        Default::default(),
+    )
+    .expect("pipeline");
     let mut chosen_all: Vec<f64> = Vec::new();
     if let Some(fout) = post {
         let f = lp(fout.max(1.0), fs);
@@ -226,7 +252,17 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
     }
     let mut out = Vec::new();
     if std::env::var("VERBOSE").is_ok() && !chosen_all.is_empty() {
-        println!("    output cut-offs (Hz, sagittal dof) {}", JOINTS.iter().map(|j| { let b = model.joint_index(j).unwrap(); format!("{j} {:.1}", chosen_all[model.bodies()[b].joint.idx_v + 1]) }).collect::<Vec<_>>().join(", "));
+        println!(
+            "    output cut-offs (Hz, sagittal dof) {}",
+            JOINTS
+                .iter()
+                .map(|j| {
+                    let b = model.joint_index(j).unwrap();
+                    format!("{j} {:.1}", chosen_all[model.bodies()[b].joint.idx_v + 1])
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     for j in JOINTS {
         let b = model.joint_index(j).unwrap();
@@ -242,6 +278,23 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
         }
         let rms = (se / n as f64).sqrt();
         out.push((100.0 * rms / peak_t, 100.0 * (peak_r / peak_t - 1.0)));
+    }
+    if std::env::var("VERBOSE").is_ok() {
+        let (k, f) = s
+            .dynamics
+            .residual
+            .iter()
+            .map(|r| r.0.norm())
+            .enumerate()
+            .fold((0, 0.0), |a, (k, f)| if f > a.1 { (k, f) } else { a });
+        let ev = synth.events.unwrap();
+        println!(
+            "    residual peak {f:.1} N at {:.2} s (seat-off {:.2} s, rise onset {:.2} s, standing {:.2} s)",
+            k as f64 / fs,
+            ev.seat_off_s,
+            ev.rise_onset_s,
+            ev.standing_s
+        );
     }
     let res = s.dynamics.residual.iter().map(|r| r.0.norm_squared());
     let rres = (res.sum::<f64>() / s.dynamics.residual.len() as f64).sqrt();
@@ -270,51 +323,87 @@ fn dump(rise_s: f64) {
 
 fn scan() {
     use biodyn::synth::{StsDesign, generate_with_design};
-    let v = |k: &str, d: Vec<f64>| std::env::var(k).ok().map(|s| s.split(',').map(|x| x.parse().unwrap()).collect()).unwrap_or(d);
+    let v = |k: &str, d: Vec<f64>| {
+        std::env::var(k)
+            .ok()
+            .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
+            .unwrap_or(d)
+    };
     for rise in v("RISE", vec![1.1, 1.25]) {
         for beta in v("BETA", vec![-0.856]) {
             for rho in v("RHO", vec![1.62]) {
                 for arm in v("ARM", vec![-50.0]) {
                     for f in v("F", vec![0.122]) {
-                    for du in v("DU", vec![0.06]) {
-                    for gam in v("GAM", vec![-1.5]) {
-                    for pw in v("PW", vec![4.0]) {
-                    for uso in v("USO", vec![0.349]) {
-                    for scf in v("SCF", vec![0.47]) {
-                    let mut spec = StsSpec::new(Subject::default(), Condition::Fast);
-                    spec.rise_duration_s = rise;
-                    spec.marker_noise_m = 0.0;
-                    let mut d = StsDesign::nominal(Condition::Fast);
-                    d.com_seat_off = (f, rho, beta);
-                    d.arm_peak.0 = arm.to_radians();
-                    d.com_brake = if du > 0.0 { Some((du, gam)) } else { None };
-                    d.seat_unload_power = pw;
-                    d.seat_off_u = uso;
-                    d.seat_cop_fraction = scf;
-                    d.arm_peak.1 = (arm - 10.0).to_radians();
-                    match generate_with_design(&spec, &d) {
-                        Err(e) => if std::env::var("ERR").is_ok() { println!("rise {rise} f {f} beta {beta} rho {rho} arm {arm} du {du} gam {gam} pw {pw} uso {uso} scf {scf}: {e}") }
-                        Ok(t) => {
-                            let so = (t.events.unwrap().seat_off_s * 100.0).round() as usize;
-                            let c: Vec<f64> = t.plates[0].cop_world.iter().map(|c| c.x).collect();
-                            let mut sweep = 0.0f64;
-                            for a in so.saturating_sub(30)..so + 30 {
-                                if c[a].is_finite() && c[(a + 30).min(c.len() - 1)].is_finite() {
-                                    sweep = sweep.max(c[(a + 30).min(c.len() - 1)] - c[a]);
+                        for du in v("DU", vec![0.06]) {
+                            for gam in v("GAM", vec![-1.5]) {
+                                for pw in v("PW", vec![4.0]) {
+                                    for uso in v("USO", vec![0.349]) {
+                                        for scf in v("SCF", vec![0.47]) {
+                                            let mut spec =
+                                                StsSpec::new(Subject::default(), Condition::Fast);
+                                            spec.rise_duration_s = rise;
+                                            spec.marker_noise_m = 0.0;
+                                            let mut d = StsDesign::nominal(Condition::Fast);
+                                            d.com_seat_off = (f, rho, beta);
+                                            d.arm_peak.0 = arm.to_radians();
+                                            d.com_brake =
+                                                if du > 0.0 { Some((du, gam)) } else { None };
+                                            d.seat_unload_power = pw;
+                                            d.seat_off_u = uso;
+                                            d.seat_cop_fraction = scf;
+                                            d.arm_peak.1 = (arm - 10.0).to_radians();
+                                            match generate_with_design(&spec, &d) {
+                                                Err(e) => {
+                                                    if std::env::var("ERR").is_ok() {
+                                                        println!(
+                                                            "rise {rise} f {f} beta {beta} rho {rho} arm {arm} du {du} gam {gam} pw {pw} uso {uso} scf {scf}: {e}"
+                                                        )
+                                                    }
+                                                }
+                                                Ok(t) => {
+                                                    let so = (t.events.unwrap().seat_off_s * 100.0)
+                                                        .round()
+                                                        as usize;
+                                                    let c: Vec<f64> = t.plates[0]
+                                                        .cop_world
+                                                        .iter()
+                                                        .map(|c| c.x)
+                                                        .collect();
+                                                    let mut sweep = 0.0f64;
+                                                    for a in so.saturating_sub(30)..so + 30 {
+                                                        if c[a].is_finite()
+                                                            && c[(a + 30).min(c.len() - 1)]
+                                                                .is_finite()
+                                                        {
+                                                            sweep = sweep.max(
+                                                                c[(a + 30).min(c.len() - 1)] - c[a],
+                                                            );
+                                                        }
+                                                    }
+                                                    let b = t.model.joint_index("ankle_l").unwrap();
+                                                    let iv = t.model.bodies()[b].joint.idx_v;
+                                                    let pk = t
+                                                        .tau
+                                                        .iter()
+                                                        .map(|x| x[iv + 1])
+                                                        .fold(0.0, f64::max);
+                                                    let (e, _) = run_synth("bw:4", &t);
+                                                    println!(
+                                                        "rise {rise} f {f} beta {beta} rho {rho} arm {arm} du {du} gam {gam} pw {pw} uso {uso} scf {scf}: sweep {:.0} mm, ankle peak {pk:.1}; bw4 {:.2} {:.2} {:.2} {:.2} ankle peak err {:.1}",
+                                                        sweep * 1e3,
+                                                        e[0].0,
+                                                        e[1].0,
+                                                        e[2].0,
+                                                        e[3].0,
+                                                        e[2].1
+                                                    );
+                                                }
+                                            }
+                                        }
+                                    }
                                 }
                             }
-                            let b = t.model.joint_index("ankle_l").unwrap();
-                            let iv = t.model.bodies()[b].joint.idx_v;
-                            let pk = t.tau.iter().map(|x| x[iv + 1]).fold(0.0, f64::max);
-                            let (e, _) = run_synth("bw:4", &t);
-                            println!("rise {rise} f {f} beta {beta} rho {rho} arm {arm} du {du} gam {gam} pw {pw} uso {uso} scf {scf}: sweep {:.0} mm, ankle peak {pk:.1}; bw4 {:.2} {:.2} {:.2} {:.2} ankle peak err {:.1}", sweep * 1e3, e[0].0, e[1].0, e[2].0, e[3].0, e[2].1);
                         }
-                    }
-                    }
-                    }
-                    }
-                    }
-                    }
                     }
                 }
             }

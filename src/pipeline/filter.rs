@@ -73,20 +73,28 @@ pub struct GcvOutcome {
 /// each run between gaps on its own. A coordinate that holds still gets a heavy
 /// smoothing, a fast one a light one, and noise-free data come back (almost)
 /// unchanged: the band follows the data instead of one cut-off for all. Runs shorter
-/// than 5 samples become gaps. Positions in m; `file` names errors.
+/// than 5 samples become gaps. The coordinates are shared between two threads (each
+/// with its own spline workspace). Positions in m; `file` names errors.
 pub fn gcv_smooth_targets(t: &mut MarkerTargets, file: &str) -> Result<GcvOutcome, PipelineError> {
     let (n, m) = (t.n_frames, t.n_markers());
-    let err = |e: SignalError| PipelineError::trial(file, Stage::Ik, format!("GCV spline: {e}"));
-    let mut spline = SmoothingSpline::new(t.rate_hz).map_err(err)?;
-    let (mut x, mut s, mut d1, mut d2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut cutoffs = Vec::new();
-    let mut dropped = 0;
-    for i in 0..m {
-        for a in 0..3 {
+    let channels = 3 * m;
+    let positions = &t.positions;
+    let names = &t.names;
+    let rate = t.rate_hz;
+    // One thread's share: channels c ≡ part (mod 2); returns (channel, smoothed series)
+    // and the fitted runs' equivalent cut-offs.
+    type Share = (Vec<(usize, Vec<f64>)>, Vec<f64>, usize);
+    let work = |part: usize| -> Result<Share, PipelineError> {
+        let mut spline = SmoothingSpline::new(rate)
+            .map_err(|e| PipelineError::trial(file, Stage::Ik, format!("GCV spline: {e}")))?;
+        let (mut x, mut d1, mut d2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut out, mut cutoffs, mut dropped) = (Vec::new(), Vec::new(), 0);
+        for c in (part..channels).step_by(2) {
+            let (i, a) = (c / 3, c % 3);
             for k in 0..n {
-                x[k] = t.positions[k * m + i][a];
+                x[k] = positions[k * m + i][a];
             }
-            s.fill(f64::NAN);
+            let mut s = vec![f64::NAN; n];
             for r in finite_runs(&x) {
                 if r.len() < 5 {
                     dropped += r.len();
@@ -104,15 +112,30 @@ pub fn gcv_smooth_targets(t: &mut MarkerTargets, file: &str) -> Result<GcvOutcom
                         PipelineError::trial(
                             file,
                             Stage::Ik,
-                            format!("GCV spline of marker {}: {e}", t.names[i]),
+                            format!("GCV spline of marker {}: {e}", names[i]),
                         )
                     })?;
                 cutoffs.push(fit.cutoff_hz);
             }
-            for k in 0..n {
-                t.positions[k * m + i][a] = s[k];
+            out.push((c, s));
+        }
+        Ok((out, cutoffs, dropped))
+    };
+    let (a, b) = std::thread::scope(|sc| {
+        let other = sc.spawn(|| work(1));
+        let mine = work(0);
+        (mine, other.join().expect("the GCV thread does not panic"))
+    });
+    let (mut cutoffs, mut dropped) = (Vec::new(), 0);
+    for share in [a?, b?] {
+        for (c, s) in share.0 {
+            let (i, ax) = (c / 3, c % 3);
+            for (k, v) in s.into_iter().enumerate() {
+                t.positions[k * m + i][ax] = v;
             }
         }
+        cutoffs.extend(share.1);
+        dropped += share.2;
     }
     cutoffs.sort_by(f64::total_cmp);
     let median = cutoffs.get(cutoffs.len() / 2).copied().unwrap_or(f64::NAN);

@@ -252,10 +252,15 @@ pub fn filter_coordinates(
     }
     // cutoff_hz < 0: the GCV spline per coordinate (`[markers] cutoff_hz = "gcv"`).
     let gcv = cutoff_hz < 0.0;
-    let f = lowpass(if gcv { 1.0 } else { cutoff_hz }, rate_hz, padding, Signal::Motion)
-        .map_err(|e| {
-            PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
-        })?;
+    let f = lowpass(
+        if gcv { 1.0 } else { cutoff_hz },
+        rate_hz,
+        padding,
+        Signal::Motion,
+    )
+    .map_err(|e| {
+        PipelineError::trial(file, Stage::Derivatives, format!("coordinate filter: {e}"))
+    })?;
     let mut spline = SmoothingSpline::new(rate_hz)
         .map_err(|e| PipelineError::trial(file, Stage::Derivatives, e.to_string()))?;
     let (mut d1, mut d2) = (vec![0.0; n], vec![0.0; n]);

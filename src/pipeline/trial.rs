@@ -212,9 +212,10 @@ pub fn solve_prepared(
     let (marker_cutoff, rule) = match (cfg.markers.cutoff_hz, &gcv_fit) {
         (CutoffSetting::Hz(f), _) => (f, "given".to_string()),
         (_, Some(g)) => (0.0, super::filter::gcv_rule(g)),
-        (CutoffSetting::Word(super::config::AutoWord::Gcv), None) => {
-            (-1.0, "GCV smoothing spline per coordinate after IK".to_string())
-        }
+        (CutoffSetting::Word(super::config::AutoWord::Gcv), None) => (
+            -1.0,
+            "GCV smoothing spline per coordinate after IK".to_string(),
+        ),
         (CutoffSetting::Word(_), None) => {
             let (fc, used) = residual_cutoff(&targets, cfg.markers.end_padding);
             (
@@ -225,7 +226,9 @@ pub fn solve_prepared(
     };
     let force_cutoff = match cfg.forces.cutoff_hz {
         CutoffSetting::Hz(f) => f,
-        CutoffSetting::Word(_) => gcv_fit.as_ref().map_or(marker_cutoff, |g| g.median_cutoff_hz),
+        CutoffSetting::Word(_) => gcv_fit
+            .as_ref()
+            .map_or(marker_cutoff, |g| g.median_cutoff_hz),
     };
     // Marker filtering (before calibration, which then sees the same targets as IK).
     let t0 = std::time::Instant::now();

@@ -98,7 +98,9 @@ pub struct SmoothingSpline {
 /// (almost) a straight line.
 const LOG_ALPHA_MIN: f64 = -6.0;
 const LOG_ALPHA_MAX: f64 = 14.0;
-const LOG_ALPHA_STEP: f64 = 0.25;
+const LOG_ALPHA_STEP: f64 = 1.0;
+/// Width (log10 α) at which the golden-section refinement stops.
+const LOG_ALPHA_TOL: f64 = 1e-6;
 
 impl SmoothingSpline {
     /// A spline smoother for signals sampled at `fs` Hz.
@@ -286,7 +288,7 @@ impl SmoothingSpline {
         let mut d = a + phi * (b - a);
         let mut fc = self.evaluate(x, 10f64.powf(c)).0;
         let mut fd = self.evaluate(x, 10f64.powf(d)).0;
-        while b - a > 1e-7 {
+        while b - a > LOG_ALPHA_TOL {
             if fc < fd {
                 b = d;
                 d = c;

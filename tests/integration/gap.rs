@@ -7,18 +7,18 @@
 //! library (a piezo charge drift).
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use biodyn::gap::{Diagnosis, DiagnosisOptions, GapContext, GapSession, Verdict, diagnose};
 use biodyn::io::Trial;
 use biodyn::io::c3d::{C3dOptions, parse_c3d};
 use biodyn::model::bsp::Sex;
 use biodyn::model::builtin::{self, Subject};
-use biodyn::pipeline::config::resolve_pipeline;
+use biodyn::pipeline::config::{CutoffSetting, resolve_pipeline};
 use biodyn::pipeline::markers::marker_targets;
 use biodyn::synth::SynthTrial;
 use biodyn::synth::c3d::PlateGeometry;
-use biodyn::synth::session::{generate_all, plan};
+use biodyn::synth::session::plan;
 use nalgebra::{Matrix3, Vector3};
 
 /// A synthetic session in memory: the truth of each rise and its parsed recording.
@@ -28,9 +28,42 @@ struct Synth {
     trials: Vec<Trial>,
 }
 
+/// The fast rises as biodyn's generator made them before issue 14 (rise 1.30–1.40 s
+/// at 1.75 m, no COM braking pulse, seat unloading `1 − u²`, arms −28°/−30°), what the
+/// gap library's thresholds were set with: the same draws of the session plan and of
+/// the per-trial variation, on the pre-issue-14 design.
+fn pre_issue14(planned: &[biodyn::synth::session::PlannedTrial]) -> Vec<SynthTrial> {
+    use biodyn::synth::{Condition, StsDesign, generate_static, generate_with_design};
+    planned
+        .iter()
+        .map(|p| match p.condition {
+            None => generate_static(&p.spec, biodyn::synth::session::STATIC_DURATION_S).unwrap(),
+            Some(Condition::Slow) => biodyn::synth::generate(&p.spec).unwrap(),
+            Some(Condition::Fast) => {
+                let mut spec = p.spec.clone();
+                let fr = biodyn::synth::froude(&spec.subject);
+                let (lo, hi) = biodyn::synth::session::FAST_RISE_S;
+                let u = (spec.rise_duration_s / fr - lo) / (hi - lo);
+                spec.rise_duration_s =
+                    (fr * (1.30 + 0.10 * u.clamp(0.0, 1.0)) * 100.0).round() / 100.0;
+                let mut d = StsDesign::varied(
+                    Condition::Fast,
+                    spec.variation,
+                    &mut biodyn::synth::rng::Rng::new(spec.seed),
+                );
+                d.com_brake = None;
+                d.seat_unload_power = 2.0;
+                d.arm_peak.0 += (50.0f64 - 28.0).to_radians();
+                d.arm_peak.1 += (60.0f64 - 30.0).to_radians();
+                generate_with_design(&spec, &d).unwrap()
+            }
+        })
+        .collect()
+}
+
 fn synth(subject: Subject, seed: u64) -> Synth {
     let planned = plan(subject, seed, 0.0015);
-    let all = generate_all(&planned).unwrap();
+    let all = pre_issue14(&planned);
     let parse = |t: &SynthTrial, name: &str| {
         parse_c3d(&t.c3d_bytes(), name, &C3dOptions::default()).unwrap()
     };
@@ -45,7 +78,12 @@ fn synth(subject: Subject, seed: u64) -> Synth {
         &Matrix3::identity(),
     )
     .unwrap();
-    let pipeline = resolve_pipeline("sts", Path::new(".")).unwrap().config;
+    // The gap library's noise floor and thresholds were set with matched 4 Hz
+    // low-passes of markers and plates, the `sts` default before issue 14 (which made
+    // it the GCV spline for markers and 20 Hz for plates: docs/methods/gap.md, Limits).
+    let mut pipeline = resolve_pipeline("sts", Path::new(".")).unwrap().config;
+    pipeline.markers.cutoff_hz = CutoffSetting::Hz(4.0);
+    pipeline.forces.cutoff_hz = CutoffSetting::Hz(4.0);
     let plate_bodies = [(0, "foot_l"), (1, "foot_r"), (2, "pelvis")]
         .iter()
         .map(|(p, b)| (*p, b.to_string()))
@@ -389,22 +427,53 @@ fn gap_unknown_effect_is_an_error() {
     );
 }
 
+/// The shipped sample session in a temporary folder, with the `sts` pipeline's
+/// matched 4 Hz filters of before issue 14 (what the gap library's thresholds were set
+/// with; see `synth`).
+fn sample_session_4hz() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("biodyn-gap-sample-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/sts_session");
+    for e in std::fs::read_dir(&src).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "c3d") {
+            std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    let session = std::fs::read_to_string(src.join("session.toml")).unwrap();
+    assert!(session.contains("pipeline = \"sts\""), "{session}");
+    std::fs::write(
+        dir.join("session.toml"),
+        session.replace("pipeline = \"sts\"", "pipeline = \"sts_4hz.toml\""),
+    )
+    .unwrap();
+    let sts =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/sts.toml"))
+            .unwrap();
+    let pinned = sts
+        .replace("cutoff_hz = \"gcv\"", "cutoff_hz = 4.0")
+        .replace("cutoff_hz = 20.0", "cutoff_hz = 4.0");
+    assert_eq!(
+        pinned.matches("cutoff_hz = 4.0").count(),
+        2,
+        "update this edit"
+    );
+    std::fs::write(dir.join("sts_4hz.toml"), pinned).unwrap();
+    dir
+}
+
 /// `biodyn gap` on the shipped sample session writes the four tables (CSV + Parquet)
 /// and the summary; the clean sample session's verdict is `null`.
 #[test]
 fn gap_cli_writes_the_tables() {
     let out = std::env::temp_dir().join(format!("biodyn-gap-cli-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
+    let sample = sample_session_4hz();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_biodyn"))
-        .args([
-            "gap",
-            "sample_data/sts_session",
-            "--replicas",
-            "12",
-            "--effects",
-            "time_offset,gain",
-            "--out",
-        ])
+        .arg("gap")
+        .arg(&sample)
+        .args(["--replicas", "12", "--effects", "time_offset,gain", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -438,6 +507,7 @@ fn gap_cli_writes_the_tables() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown effect 'wobble'"));
     let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&sample);
 }
 
 /// The markers were smoothed at 2 Hz before biodyn (the loads were not): the

@@ -23,6 +23,7 @@ mod report_sts;
 mod rng;
 mod signal;
 mod sim;
+mod sts_fast_recovery;
 mod sts_recovery;
 mod synth;
 mod tables;

@@ -88,14 +88,14 @@ fn pipeline_without_calibration() -> PipelineConfig {
         .find(|(n, _)| *n == "sts")
         .unwrap()
         .1;
-    assert_eq!(
-        text.matches("cutoff_hz = 4.0").count(),
-        2,
+    assert!(
+        text.contains("cutoff_hz = \"gcv\"") && text.contains("cutoff_hz = 20.0"),
         "pipelines/sts.toml changed: update this test's edits"
     );
     let text = text
         .replace("markers = \"static\"", "markers = \"none\"")
-        .replace("cutoff_hz = 4.0", "cutoff_hz = 0");
+        .replace("cutoff_hz = \"gcv\"", "cutoff_hz = 0")
+        .replace("cutoff_hz = 20.0", "cutoff_hz = 0");
     PipelineConfig::parse(&text, "test").unwrap()
 }
 

@@ -191,7 +191,8 @@ fn trial_loads(out: &Path, trial: &str) -> Table {
 const VAILA_MASS_KG: f64 = 14.5;
 
 /// `biodyn run` session for both vaila trials: sts13pig with Nexus's joint centres,
-/// markers and segment lengths calibrated on each motion, 6 Hz markers and plates,
+/// markers and segment lengths calibrated on each motion, the `sts` filters (GCV
+/// markers, 20 Hz plates),
 /// plate 3 (both feet) on the left foot as Nexus assigned it.
 fn vaila_session(shared: &Path) -> PathBuf {
     let dir = tmpdir("vaila");
@@ -215,7 +216,8 @@ fn vaila_session(shared: &Path) -> PathBuf {
     assert!(
         pipe.contains("markers = \"motion\"")
             && pipe.contains("segment_lengths = true")
-            && pipe.matches("cutoff_hz = 4.0").count() == 2,
+            && pipe.contains("cutoff_hz = \"gcv\"")
+            && pipe.contains("cutoff_hz = 20.0"),
         "pipelines/sts.toml changed: update this test's edits"
     );
     std::fs::write(dir.join("sts_vaila.toml"), pipe).unwrap();
