@@ -18,7 +18,22 @@
 //! * `gcv` — markers smoothed by the GCV spline (per coordinate), plates unfiltered;
 //! * `post:FIN:FOUT` — markers and plates at FIN Hz, then every generalised force and
 //!   the residual low-passed at FOUT Hz after inverse dynamics (Edwards et al. 2011);
+//! * `gcvband` — markers GCV, plates the spline at the markers' median GCV cut-off;
+//! * `gcv:K` — markers GCV with λ × K, plates unfiltered;
+//! * `gcvpipe:FP` — the pipeline's `cutoff_hz = "gcv"` for markers, plates at FP Hz
+//!   (`gcvpipe:20` is the `sts` default since issue 14);
+//! * `gcvq:FP` — the GCV spline on the joint coordinates after IK, plates at FP Hz;
+//! * `postauto:FIN` — ID at FIN Hz, each generalised force at its own residual-analysis
+//!   cut-off;
 //! * `pipeline` — the built-in `sts` pipeline as it is (with calibration "none").
+//!
+//! Environment: `SEEDS=1,2` (default 1,2,3); `VERBOSE=1` prints the GCV cut-offs, the
+//! output cut-offs and where the root residual peaks; `DUMP=RISE_S` prints the fast
+//! trial's COP, plate loads and ankle moment; `SCAN=1` scans fast designs (variables
+//! `RISE`, `F`, `RHO`, `BETA`, `ARM`, `DU`, `GAM`, `PW`, `USO`, `SCF`: comma lists) and
+//! prints the COP sweep in 0.3 s, the ankle peak and the 4 Hz errors (synth.md §3).
+
+#![allow(clippy::needless_range_loop)]
 
 use std::collections::BTreeMap;
 
