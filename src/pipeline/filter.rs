@@ -157,3 +157,90 @@ pub fn gcv_rule(g: &GcvOutcome) -> String {
         g.median_cutoff_hz, g.cutoff_range_hz.0, g.cutoff_range_hz.1, g.runs
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    /// Uniform noise of standard deviation `sd` from a xorshift64 stream.
+    struct Noise(u64);
+    impl Noise {
+        fn next(&mut self, sd: f64) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
+            sd * 3f64.sqrt() * (2.0 * u - 1.0)
+        }
+    }
+
+    /// A moving and a still marker with 1 mm noise, a 5-frame gap and a 3-frame island.
+    fn targets() -> (MarkerTargets, Vec<Vector3<f64>>) {
+        let (n, fs) = (400, 100.0);
+        let mut rng = Noise(0x9E37_79B9_7F4A_7C15);
+        let mut truth = Vec::new();
+        let mut positions = Vec::new();
+        for k in 0..n {
+            let t = k as f64 / fs;
+            let moving = Vector3::new(0.2 * (std::f64::consts::TAU * t).sin(), 0.1, 0.9);
+            let still = Vector3::new(0.3, -0.1, 1.2);
+            for p in [moving, still] {
+                truth.push(p);
+                let mut q = p + Vector3::new(rng.next(1e-3), rng.next(1e-3), rng.next(1e-3));
+                if (100..105).contains(&k) || k == 108 {
+                    q = Vector3::repeat(f64::NAN);
+                }
+                positions.push(q);
+            }
+        }
+        let t = MarkerTargets {
+            names: vec!["A".into(), "B".into()],
+            virtual_names: vec![],
+            missing: vec![],
+            positions,
+            n_frames: n,
+            rate_hz: fs,
+        };
+        (t, truth)
+    }
+
+    #[test]
+    fn gcv_targets_remove_noise_keep_the_movement_and_respect_gaps() {
+        let (mut t, truth) = targets();
+        let g = gcv_smooth_targets(&mut t, "test").unwrap();
+        // Frames 105–107 are a 3-frame island between gaps: dropped in all 6 channels.
+        assert_eq!(g.dropped_samples, 6 * 3);
+        assert_eq!(g.runs, 6 * 2);
+        let (mut se_moving, mut se_still, mut count) = (0.0, 0.0, 0);
+        for k in 0..t.n_frames {
+            for i in 0..2 {
+                let p = t.positions[k * 2 + i];
+                if (100..109).contains(&k) {
+                    assert!(p.iter().all(|v| v.is_nan()), "frame {k}: gap or island");
+                    continue;
+                }
+                let e = (p - truth[k * 2 + i]).norm_squared() / 3.0;
+                if i == 0 {
+                    se_moving += e;
+                } else {
+                    se_still += e;
+                }
+                count += usize::from(i == 0);
+            }
+        }
+        let (rms_moving, rms_still) = (
+            (se_moving / count as f64).sqrt(),
+            (se_still / count as f64).sqrt(),
+        );
+        // 1 mm noise per coordinate: GCV keeps a 1 Hz, 200 mm movement while removing
+        // most of it, and smooths the still marker hardest.
+        assert!(rms_moving < 0.5e-3, "moving marker: {rms_moving:e} m");
+        assert!(rms_still < 0.3e-3, "still marker: {rms_still:e} m");
+        // The still coordinates get (almost) straight lines, the moving x a band above 1 Hz.
+        assert!(
+            g.cutoff_range_hz.0 < 0.5 && g.cutoff_range_hz.1 > 1.0,
+            "{g:?}"
+        );
+    }
+}

@@ -204,11 +204,13 @@ pub fn solve_prepared(
     }
     // Cut-offs.
     let gcv = cfg.markers.cutoff_hz == CutoffSetting::Word(super::config::AutoWord::Gcv);
+    let t_gcv = std::time::Instant::now();
     let gcv_fit = if gcv && cfg.markers.filter == FilterTarget::Markers {
         Some(super::filter::gcv_smooth_targets(&mut targets, file)?)
     } else {
         None
     };
+    let gcv_s = t_gcv.elapsed().as_secs_f64();
     let (marker_cutoff, rule) = match (cfg.markers.cutoff_hz, &gcv_fit) {
         (CutoffSetting::Hz(f), _) => (f, "given".to_string()),
         (_, Some(g)) => (0.0, super::filter::gcv_rule(g)),
@@ -240,7 +242,7 @@ pub fn solve_prepared(
             dropped_samples: 0,
         }
     };
-    let filter_s = t0.elapsed().as_secs_f64();
+    let filter_s = gcv_s + t0.elapsed().as_secs_f64();
     if marker_filter.dropped_samples > 0 {
         notes.push(format!(
             "{} marker samples lay in runs between gaps too short to filter and were dropped",

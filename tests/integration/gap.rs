@@ -80,7 +80,8 @@ fn synth(subject: Subject, seed: u64) -> Synth {
     .unwrap();
     // The gap library's noise floor and thresholds were set with matched 4 Hz
     // low-passes of markers and plates, the `sts` default before issue 14 (which made
-    // it the GCV spline for markers and 20 Hz for plates: docs/methods/gap.md, Limits).
+    // it the GCV spline for markers and 20 Hz for plates, under which clean sessions
+    // are called "unexplained, structured": docs/methods/signal.md §7).
     let mut pipeline = resolve_pipeline("sts", Path::new(".")).unwrap().config;
     pipeline.markers.cutoff_hz = CutoffSetting::Hz(4.0);
     pipeline.forces.cutoff_hz = CutoffSetting::Hz(4.0);
