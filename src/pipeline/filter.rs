@@ -10,9 +10,10 @@ use crate::signal::{
     finite_runs,
 };
 
+use nalgebra::Vector3;
+
 use super::config::EndPaddingSetting;
 use super::error::{PipelineError, Stage};
-use super::markers::MarkerTargets;
 
 /// What a [`lowpass`] filters: smooth motion or loads that may step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,13 +75,20 @@ pub struct GcvOutcome {
 /// smoothing, a fast one a light one, and noise-free data come back (almost)
 /// unchanged: the band follows the data instead of one cut-off for all. Runs shorter
 /// than 5 samples become gaps. The coordinates are shared between two threads (each
-/// with its own spline workspace). Positions in m; `file` names errors.
-pub fn gcv_smooth_targets(t: &mut MarkerTargets, file: &str) -> Result<GcvOutcome, PipelineError> {
-    let (n, m) = (t.n_frames, t.n_markers());
+/// with its own spline workspace). `positions` is `frame * names.len() + marker` (m,
+/// NaN for gaps, as in `MarkerTargets::positions`), sampled at `rate_hz`;
+/// `names` and `file` name errors.
+pub fn gcv_smooth_targets(
+    positions_mut: &mut [Vector3<f64>],
+    names: &[String],
+    rate_hz: f64,
+    file: &str,
+) -> Result<GcvOutcome, PipelineError> {
+    let m = names.len();
+    let n = positions_mut.len().checked_div(m).unwrap_or(0);
     let channels = 3 * m;
-    let positions = &t.positions;
-    let names = &t.names;
-    let rate = t.rate_hz;
+    let positions = &*positions_mut;
+    let rate = rate_hz;
     // One thread's share: channels c ≡ part (mod 2); returns (channel, smoothed series)
     // and the fitted runs' equivalent cut-offs.
     type Share = (Vec<(usize, Vec<f64>)>, Vec<f64>, usize);
@@ -131,7 +139,7 @@ pub fn gcv_smooth_targets(t: &mut MarkerTargets, file: &str) -> Result<GcvOutcom
         for (c, s) in share.0 {
             let (i, ax) = (c / 3, c % 3);
             for (k, v) in s.into_iter().enumerate() {
-                t.positions[k * m + i][ax] = v;
+                positions_mut[k * m + i][ax] = v;
             }
         }
         cutoffs.extend(share.1);
@@ -161,7 +169,6 @@ pub fn gcv_rule(g: &GcvOutcome) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     /// Uniform noise of standard deviation `sd` from a xorshift64 stream.
     struct Noise(u64);
@@ -175,8 +182,9 @@ mod tests {
         }
     }
 
-    /// A moving and a still marker with 1 mm noise, a 5-frame gap and a 3-frame island.
-    fn targets() -> (MarkerTargets, Vec<Vector3<f64>>) {
+    /// Positions of a moving and a still marker (1 mm noise, a 5-frame gap and a
+    /// 3-frame island), 400 frames at 100 Hz, and the truth.
+    fn targets() -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         let (n, fs) = (400, 100.0);
         let mut rng = Noise(0x9E37_79B9_7F4A_7C15);
         let mut truth = Vec::new();
@@ -194,28 +202,21 @@ mod tests {
                 positions.push(q);
             }
         }
-        let t = MarkerTargets {
-            names: vec!["A".into(), "B".into()],
-            virtual_names: vec![],
-            missing: vec![],
-            positions,
-            n_frames: n,
-            rate_hz: fs,
-        };
-        (t, truth)
+        (positions, truth)
     }
 
     #[test]
     fn gcv_targets_remove_noise_keep_the_movement_and_respect_gaps() {
-        let (mut t, truth) = targets();
-        let g = gcv_smooth_targets(&mut t, "test").unwrap();
+        let (mut positions, truth) = targets();
+        let names = ["A".to_string(), "B".to_string()];
+        let g = gcv_smooth_targets(&mut positions, &names, 100.0, "test").unwrap();
         // Frames 105–107 are a 3-frame island between gaps: dropped in all 6 channels.
         assert_eq!(g.dropped_samples, 6 * 3);
         assert_eq!(g.runs, 6 * 2);
         let (mut se_moving, mut se_still, mut count) = (0.0, 0.0, 0);
-        for k in 0..t.n_frames {
+        for k in 0..400 {
             for i in 0..2 {
-                let p = t.positions[k * 2 + i];
+                let p = positions[k * 2 + i];
                 if (100..109).contains(&k) {
                     assert!(p.iter().all(|v| v.is_nan()), "frame {k}: gap or island");
                     continue;

@@ -206,7 +206,13 @@ pub fn solve_prepared(
     let gcv = cfg.markers.cutoff_hz == CutoffSetting::Word(super::config::AutoWord::Gcv);
     let t_gcv = std::time::Instant::now();
     let gcv_fit = if gcv && cfg.markers.filter == FilterTarget::Markers {
-        Some(super::filter::gcv_smooth_targets(&mut targets, file)?)
+        let rate = targets.rate_hz;
+        Some(super::filter::gcv_smooth_targets(
+            &mut targets.positions,
+            &targets.names,
+            rate,
+            file,
+        )?)
     } else {
         None
     };

@@ -14,7 +14,7 @@
 //!   below 0.25 % of body weight RMS; its peak stays below the 20 N unloaded-plate
 //!   threshold (the raw seat frame under it at seat-off is zeroed).
 //! * Not met (asserted with the noise's own scatter instead): the lumbar peak of noisy
-//!   fast rises, −2.5 … −4.3 % against 3 % (docs/validation.md, issue 14 section).
+//!   fast rises, −1.8 … −4.3 % (seeds 1–3) against 3 % (docs/validation.md, issue 14 section).
 
 use std::collections::BTreeMap;
 
@@ -135,7 +135,7 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
                 );
                 for (j, (e, p)) in JOINTS.iter().zip(&r.joints) {
                     // Issue 14's 3 % on the peak holds everywhere except the lumbar
-                    // peak of noisy fast rises (−2.5 … −4.3 %, docs/validation.md):
+                    // peak of noisy fast rises (−1.8 … −4.3 %, docs/validation.md):
                     // there the bound is the peak scatter 1.5 mm of noise causes, twice
                     // the moment's own RMS error, on top of the 3 %.
                     let peak_bound = if *j == "sacrum" && noise > 0.0 {

@@ -228,7 +228,7 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
         // OpenSim's checklist (25 N) holds for the slow rises. On the fast ones the
         // COM braking pulse just after seat-off is in the (20 Hz) plates but below
         // what the GCV spline resolves in 1.5 mm of marker noise: the residual peaks
-        // there at 55–80 N (docs/validation.md, issue 14 section; not met).
+        // there at 55–81 N (docs/validation.md, issue 14 section; not met).
         let limit = if trial.starts_with("fast") {
             0.12 * 75.0 * 9.80665
         } else {
