@@ -13,6 +13,8 @@
 //!   per-subject tables) and rigid-body merging.
 //! * [`builtin`] — the models of the source papers (`sts13`, `arm3`, `trunk3`,
 //!   `huston17`).
+//! * [`cgm`] — the Conventional Gait Model (Plug-in Gait lower body) and its static
+//!   anatomical calibration.
 //! * [`file`] — the TOML model-file format; [`mjcf`] — export to MuJoCo XML.
 //!
 //! Conventions: SI units; each body frame sits at its joint centre; gravity defaults
@@ -27,6 +29,7 @@ pub mod virtual_marker;
 
 pub mod bsp;
 pub mod builtin;
+pub mod cgm;
 pub mod file;
 pub mod mjcf;
 

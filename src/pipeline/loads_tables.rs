@@ -1,5 +1,5 @@
-//! Dynamics results as tidy tables: `joint_loads`, `com`, `cop`, `residuals`
-//! (DESIGN.md §6), and OpenSim `.sto` columns of the joint moments.
+//! Dynamics results as tidy tables: `joint_loads`, `joint_moments` (clinical frames
+//! and signs), `com`, `cop`, `residuals` (DESIGN.md §6), and OpenSim `.sto` columns of the joint moments.
 
 use super::TrialId;
 use super::dynamics::TrialDynamics;
@@ -204,4 +204,117 @@ pub fn loads_sto_columns(model: &Model, d: &TrialDynamics) -> (Vec<String>, Vec<
         })
         .collect();
     (labels, rows)
+}
+
+/// Clinical sign of a leg joint from its name: `(side, knee)` for `hip_*`, `knee_*`,
+/// `ankle_*` with a `_l` / `_r` suffix; `None` for other joints.
+fn leg_joint(name: &str) -> Option<(&'static str, bool)> {
+    let side = if name.ends_with("_l") {
+        "left"
+    } else if name.ends_with("_r") {
+        "right"
+    } else {
+        return None;
+    };
+    let kind = name.rsplit_once('_')?.0;
+    match kind {
+        "hip" | "ankle" => Some((side, false)),
+        "knee" => Some((side, true)),
+        _ => None,
+    }
+}
+
+/// `joint_moments`: the hip, knee and ankle moments (parent on child, N·m) in the
+/// frames gait labs compare — `distal` (child axes, Plug-in Gait's), `proximal`
+/// (parent axes), `jcs` (Grood & Suntay joint coordinate system: the parent's
+/// medio-lateral axis e1, the child's long axis e3 and the floating axis
+/// e2 = e3 × e1 / |e3 × e1|; components are the projections M·eᵢ) and `lab` — with
+/// the raw components `mx, my, mz` on that basis (for `jcs`: on e2, e1, e3, so that
+/// `my` is about the flexion axis as in the other frames) and the clinical columns: `sagittal_nm` extensor (hip, knee) / plantarflexor (ankle)
+/// positive, `frontal_nm` abductor (ankle: evertor) positive, `transverse_nm` internal
+/// rotator positive. The signs assume biodyn's segment axes (x anterior, y left,
+/// z proximal in the reference pose, both sides), as `sts13`, `sts13pig` and `cgm` have;
+/// `lab` rows are clinical only for a subject facing the lab's +x. `q` is the IK
+/// trajectory the dynamics used.
+pub fn joint_moments_table(
+    model: &Model,
+    id: &TrialId,
+    d: &TrialDynamics,
+    q: &[nalgebra::DVector<f64>],
+    time: &[f64],
+) -> Table {
+    use nalgebra::Vector3;
+    let nb = model.nbodies();
+    let legs: Vec<(usize, &'static str, bool)> = model
+        .bodies()
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.parent.is_some())
+        .filter_map(|(i, b)| leg_joint(&b.joint.name).map(|(s, k)| (i, s, k)))
+        .collect();
+    let rows = d.n_frames * legs.len() * 4;
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut joints, mut sides, mut axes) = (
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
+    );
+    let mut c: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(rows));
+    let mut data = crate::model::Data::new(model);
+    for k in 0..d.n_frames.min(q.len()) {
+        crate::kinematics::forward_kinematics(model, &mut data, &q[k]);
+        for &(i, side, knee) in &legs {
+            let b = &model.bodies()[i];
+            let parent = b.parent.expect("filtered");
+            let (rp, rc) = (data.world_m_body[parent].rot, data.world_m_body[i].rot);
+            let m_lab = d.joint_lab[k * nb + i].1;
+            let e1 = rp.column(1).into_owned();
+            let e3 = rc.column(2).into_owned();
+            let e2 = e3.cross(&e1);
+            let e2 = if e2.norm() > 1e-9 {
+                e2.normalize()
+            } else {
+                Vector3::repeat(f64::NAN)
+            };
+            let jcs = Vector3::new(m_lab.dot(&e2), m_lab.dot(&e1), m_lab.dot(&e3));
+            let s = if side == "left" { 1.0 } else { -1.0 };
+            for (name, m) in [
+                ("distal", d.joint_child[k * nb + i].1),
+                ("proximal", d.joint_parent[k * nb + i].1),
+                ("jcs", jcs),
+                ("lab", m_lab),
+            ] {
+                frames.push(k as i64);
+                times.push(time[k]);
+                joints.push(&b.joint.name);
+                sides.push(side);
+                axes.push(name);
+                for a in 0..3 {
+                    c[a].push(m[a]);
+                }
+                c[3].push(if knee { -m.y } else { m.y });
+                c[4].push(s * m.x);
+                c[5].push(-s * m.z);
+            }
+        }
+    }
+    let mut t = Table::new("joint_moments");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("joint", Column::Dict(joints))
+        .push("side", Column::Dict(sides))
+        .push("expressed_in", Column::Dict(axes));
+    for (name, col) in [
+        "mx",
+        "my",
+        "mz",
+        "sagittal_nm",
+        "frontal_nm",
+        "transverse_nm",
+    ]
+    .iter()
+    .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
 }

@@ -268,18 +268,24 @@ fn static_targets(
     let file = path.display().to_string();
     let trial =
         read_trial(path).map_err(|e| PipelineError::trial(&file, Stage::Ingest, e.to_string()))?;
+    // The CGM is built from the static trial itself (anatomical calibration).
+    let (base, mut log) = if plan.model.name() == "cgm" {
+        let c = super::session::cgm_calibration(&plan.session, path, &trial, &plan.lab_to_zup)?;
+        (c.model, c.notes)
+    } else {
+        (plan.model.clone(), Vec::new())
+    };
     let targets = marker_targets(
-        &plan.model,
+        &base,
         &trial,
         &file,
         &plan.session.config.markers.rename,
         &plan.lab_to_zup,
     )?;
     // Segment lengths from the static trial (seed 001's pre-process), once.
-    let mut log = Vec::new();
     let model = if cfg.calibration.segment_lengths {
         let c = calibrate(
-            &plan.model,
+            &base,
             &targets,
             &CalibrationOptions {
                 markers: MarkerCalibrationSource::None,
@@ -288,10 +294,10 @@ fn static_targets(
             },
             &file,
         )?;
-        log = c.log;
+        log.extend(c.log);
         c.model
     } else {
-        plan.model.clone()
+        base
     };
     Ok(Some((targets, model, log)))
 }

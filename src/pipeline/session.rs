@@ -10,12 +10,23 @@
 //! height_m = 1.75
 //! sex = "male"              # male | female (de Leva table)
 //! age_years = 30            # optional
+//! # model "cgm" only, all optional (they override the static C3D's PROCESSING values):
+//! # leg_length_m = 0.92     # one number for both sides or [left, right]
+//! # knee_width_m = [0.102, 0.100]
+//! # ankle_width_m = 0.07
+//! # marker_diameter_m = 0.014
+//! # inter_asis_m = 0.245
+//! # asis_trochanter_m = 0.07
+//! # tibial_torsion_deg = 0
 //!
 //! [lab]
 //! up_axis = "+z"            # +z (C3D default) | +y (OpenSim) | -z | ±x | -y
 //!
 //! [model]
 //! name = "sts13"            # built-in model or a TOML model file beside session.toml
+//! bsp = "dempster"          # cgm only: dempster (default, as Plug-in Gait) | deleva
+//! hip = "davis"             # cgm only: davis (default) | harrington
+//! flat_foot = true          # cgm only: heel at the toe's height in the static foot
 //!
 //! [markers]                 # optional
 //! rename = { "R.ASIS" = "RASI" }   # file label → model marker
@@ -56,6 +67,62 @@ pub struct SubjectSection {
     /// Age (years), informative.
     #[serde(default)]
     pub age_years: Option<f64>,
+    /// CGM: leg length, ASIS to medial malleolus (m).
+    #[serde(default)]
+    pub leg_length_m: Option<SidedValue>,
+    /// CGM: knee width (m).
+    #[serde(default)]
+    pub knee_width_m: Option<SidedValue>,
+    /// CGM: ankle width (m).
+    #[serde(default)]
+    pub ankle_width_m: Option<SidedValue>,
+    /// CGM: marker diameter (m).
+    #[serde(default)]
+    pub marker_diameter_m: Option<f64>,
+    /// CGM: inter-ASIS distance (m).
+    #[serde(default)]
+    pub inter_asis_m: Option<f64>,
+    /// CGM: ASIS–greater-trochanter distance (m).
+    #[serde(default)]
+    pub asis_trochanter_m: Option<SidedValue>,
+    /// CGM: tibial torsion (degrees, external positive).
+    #[serde(default)]
+    pub tibial_torsion_deg: Option<SidedValue>,
+}
+
+/// One value for both sides, or `[left, right]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SidedValue {
+    /// The same value on both sides.
+    Both(f64),
+    /// `[left, right]`.
+    Each([f64; 2]),
+}
+
+impl SidedValue {
+    fn pair(v: Option<SidedValue>, scale: f64) -> [Option<f64>; 2] {
+        match v {
+            None => [None, None],
+            Some(SidedValue::Both(x)) => [Some(x * scale); 2],
+            Some(SidedValue::Each([l, r])) => [Some(l * scale), Some(r * scale)],
+        }
+    }
+}
+
+impl SubjectSection {
+    /// The CGM measurements given in the session (override the C3D's PROCESSING).
+    pub fn cgm_values(&self) -> crate::model::cgm::MeasurementValues {
+        crate::model::cgm::MeasurementValues {
+            leg_length: SidedValue::pair(self.leg_length_m, 1.0),
+            knee_width: SidedValue::pair(self.knee_width_m, 1.0),
+            ankle_width: SidedValue::pair(self.ankle_width_m, 1.0),
+            marker_diameter: self.marker_diameter_m,
+            inter_asis: self.inter_asis_m,
+            asis_trochanter: SidedValue::pair(self.asis_trochanter_m, 1.0),
+            tibial_torsion: SidedValue::pair(self.tibial_torsion_deg, 1.0_f64.to_radians()),
+        }
+    }
 }
 
 /// `[lab]`.
@@ -85,6 +152,15 @@ impl Default for LabSection {
 pub struct ModelSection {
     /// Built-in model name or TOML model file (relative to the session folder).
     pub name: String,
+    /// `cgm`: segment-parameter table (`dempster`, the default, or `deleva`).
+    #[serde(default)]
+    pub bsp: Option<crate::model::cgm::BspTable>,
+    /// `cgm`: hip-centre regression (`davis`, the default, or `harrington`).
+    #[serde(default)]
+    pub hip: Option<crate::model::cgm::HipRegression>,
+    /// `cgm`: flat-foot static (default true).
+    #[serde(default)]
+    pub flat_foot: Option<bool>,
 }
 
 /// `[markers]`.
@@ -236,6 +312,19 @@ impl Session {
         {
             return err(format!("static trial '{s}' does not exist"));
         }
+        if c.model.name == "cgm" && c.static_trial.is_none() {
+            return err(
+                "model \"cgm\" is calibrated from a static trial: add `static = \"…\"` (the standing trial of the session)".into(),
+            );
+        }
+        if c.model.name != "cgm"
+            && (c.model.bsp.is_some() || c.model.hip.is_some() || c.model.flat_foot.is_some())
+        {
+            return err(format!(
+                "model.bsp / model.hip / model.flat_foot apply to model \"cgm\" only (model is \"{}\")",
+                c.model.name
+            ));
+        }
         let mut seen = std::collections::BTreeSet::new();
         for p in &c.plate {
             if p.number == 0 {
@@ -281,4 +370,65 @@ pub fn trial_name(file: &str) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| file.to_string())
+}
+
+/// The CGM's static calibration of a session: the static trial's mean marker
+/// positions (renamed, +z up), the measurements of its `PROCESSING` group (a C3D)
+/// overridden by the session's `[subject]` values, and the `[model]` options.
+pub fn cgm_calibration(
+    session: &Session,
+    static_path: &Path,
+    trial: &crate::io::Trial,
+    lab_to_zup: &nalgebra::Matrix3<f64>,
+) -> Result<crate::model::cgm::CgmCalibration, PipelineError> {
+    use super::error::Stage;
+    use crate::model::cgm::{self, CgmOptions, MeasurementValues, Measurements};
+    let file = static_path.display().to_string();
+    let is_c3d = static_path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
+    let processing = if is_c3d {
+        let p = crate::io::c3d::read_c3d_parameters(static_path)
+            .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
+        MeasurementValues::from_processing(|n| p.f64("PROCESSING", n))
+    } else {
+        MeasurementValues::default()
+    };
+    let values = session.config.subject.cgm_values().or(&processing);
+    let mut notes = Vec::new();
+    let meas = Measurements::resolve(
+        &values,
+        &format!("{file} / {}", session.file.display()),
+        &mut notes,
+    )
+    .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
+    // Mean static marker positions (NaN frames skipped).
+    let rename = &session.config.markers.rename;
+    let mut mean = std::collections::BTreeMap::new();
+    for (c, label) in trial.markers.labels.iter().enumerate() {
+        let name = rename.get(label).cloned().unwrap_or_else(|| label.clone());
+        let (mut sum, mut n) = (nalgebra::Vector3::zeros(), 0usize);
+        for k in 0..trial.markers.n_frames {
+            if let Some(p) = trial.markers.get(k, c)
+                && p.iter().all(|v| v.is_finite())
+            {
+                sum += lab_to_zup * p;
+                n += 1;
+            }
+        }
+        if n > 0 {
+            mean.insert(name, sum / n as f64);
+        }
+    }
+    let m = &session.config.model;
+    let opts = CgmOptions {
+        bsp: m.bsp.unwrap_or_default(),
+        hip: m.hip.unwrap_or_default(),
+        flat_foot: m.flat_foot.unwrap_or(true),
+    };
+    let mut cal = cgm::calibrate(&mean, &meas, &session.subject(), &opts, &file)
+        .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
+    notes.append(&mut cal.notes);
+    cal.notes = notes;
+    Ok(cal)
 }

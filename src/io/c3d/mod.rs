@@ -2,6 +2,7 @@
 //!
 //! A short tour:
 //!
+//! * [`read_c3d_parameters`] returns the parameter section alone (`PROCESSING`).
 //! * [`read_c3d`] / [`parse_c3d`] return a [`Trial`] — markers in
 //!   metres with NaN gaps, model outputs in their own units, scaled analog channels,
 //!   events, rates, first frame and the force plates of `FORCE_PLATFORM`.
@@ -96,6 +97,40 @@ pub fn read_c3d(path: impl AsRef<Path>, opts: &C3dOptions) -> Result<Trial, C3dE
         source,
     })?;
     parse_c3d(&bytes, &file, opts)
+}
+
+/// Read only the parameter section of a C3D file (e.g. the subject values Vicon Nexus
+/// stores in `PROCESSING`). Duplicate definitions keep the first, as [`read_c3d`].
+pub fn read_c3d_parameters(path: impl AsRef<Path>) -> Result<Parameters, C3dError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| C3dError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let not_c3d = |reason: String| C3dError::NotC3d {
+        file: file.clone(),
+        reason,
+    };
+    if bytes.len() < 512 || bytes[1] != 0x50 || bytes[0] == 0 {
+        return Err(not_c3d(
+            "no C3D header (key byte 0x50 and a parameter pointer)".into(),
+        ));
+    }
+    let pstart = (bytes[0] as usize - 1) * 512;
+    let processor = bytes
+        .get(pstart + 3)
+        .and_then(|&b| Processor::from_byte(b))
+        .ok_or_else(|| not_c3d("no processor type in the parameter section".into()))?;
+    let header = read_header(&bytes, processor);
+    params::parse(&bytes, pstart, processor, Some(header.data_block))
+        .map(|(p, _)| p)
+        .map_err(|(offset, reason)| C3dError::Malformed {
+            file: file.clone(),
+            section: "parameter",
+            offset,
+            reason,
+        })
 }
 
 /// Header fields (512-byte block 1), decoded with the file's processor type.

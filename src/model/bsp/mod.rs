@@ -1,6 +1,7 @@
 //! Body-segment parameters (BSP): published tables and rigid-body merging.
 //!
 //! Tour:
+//! * [`dempster`] — Dempster (1955) via Winter (2009) Table 4.1, as Plug-in Gait uses.
 //! * [`deleva`] — de Leva (1996) adjusted Zatsiorsky–Seluyanov parameters for adult
 //!   males and females (mass fractions, segment lengths, centre-of-mass positions,
 //!   radii of gyration) and their scaling to a subject's mass and stature.
@@ -10,6 +11,7 @@
 //! * [`huston`] — Huston's 17-body seated model data (seed 004 Tables 8.2 / 8.3).
 
 pub mod deleva;
+pub mod dempster;
 pub mod huston;
 
 mod merge;

@@ -8,6 +8,7 @@
 //! | `arm3` | Vadiraj et al. 2016: planar shoulder–elbow–wrist chain, per-subject Table II | 3 | 3 |
 //! | `trunk3` | Kawaguchi & Takehara 2018: seated occupant, planar pelvis (x, y, θ) + spine + head | 3 | 5 |
 //! | `huston17` | Huston: Huston's 17-body seated model, spherical joints | 17 | 54 |
+//! | `cgm` | Conventional Gait Model / Plug-in Gait lower body ([`crate::model::cgm`]), HAT in the pelvis | 7 | 22 |
 
 mod arm3;
 mod huston17;
@@ -49,7 +50,7 @@ impl Default for Subject {
 }
 
 /// Names and one-line descriptions of the built-in models.
-pub const BUILTINS: [(&str, &str); 6] = [
+pub const BUILTINS: [(&str, &str); 7] = [
     (
         "sts13",
         "Raison et al. 2012 sit-to-stand: 13 bodies, free root + 12 spherical joints (42 DOF), 28 markers, de Leva scaled to the subject",
@@ -74,6 +75,10 @@ pub const BUILTINS: [(&str, &str); 6] = [
         "huston17",
         "Huston Huston 17-body seated model, spherical joints, Tables 8.2/8.3",
     ),
+    (
+        "cgm",
+        "Conventional Gait Model (Plug-in Gait) lower body: Davis hips, chord-rule knees and ankles, static anatomical calibration, Dempster, head-arms-trunk in the pelvis",
+    ),
 ];
 
 /// Build the built-in model `name` for `subject`.
@@ -85,6 +90,7 @@ pub fn by_name(name: &str, subject: &Subject) -> Result<Model, ModelError> {
         "arm3" => arm3(&super::bsp::SubjectTable::seed002(1).expect("subject 1 exists")),
         "trunk3" => trunk3(subject),
         "huston17" => huston17(),
+        "cgm" => super::cgm::cgm(subject),
         other => Err(ModelError::UnknownBuiltin {
             name: other.to_string(),
         }),
