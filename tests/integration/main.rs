@@ -5,6 +5,7 @@
 
 mod analytic;
 mod architecture;
+mod cgm;
 mod consistency;
 mod gap;
 mod golden_mujoco;

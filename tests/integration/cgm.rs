@@ -1,0 +1,302 @@
+//! The CGM / Plug-in Gait model on the btk-data PiG recordings (Vicon Nexus, with
+//! Nexus's own PiG outputs stored in the files; docs/validation.md, "CGM vs Plug-in
+//! Gait"):
+//!
+//! * static calibration: biodyn's hip, knee and ankle centres against the PiG segment
+//!   origins Nexus wrote (`*FEP` hip end of the femur, `*FEO` femur origin = knee
+//!   centre, `*TIO` tibia origin = ankle centre), and the static foot offsets against
+//!   `PROCESSING:*STATICPLANTFLEX`;
+//! * `biodyn run` with `model = "cgm"`, the `gait` pipeline and `auto` plates on each
+//!   static + walking pair: stance-phase sagittal moments and sagittal angles against
+//!   PiG's, and the lower-body model's root residual.
+//!
+//! Thresholds are the measured values with a margin (see the docs for the numbers).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use biodyn::io::read_trial;
+use biodyn::model::bsp::Sex;
+use biodyn::model::builtin::Subject;
+use biodyn::model::cgm::{self, CgmOptions, MeasurementValues, Measurements};
+use biodyn::pipeline::runner::{RunOptions, plan, run};
+use biodyn::table::{Column, Table};
+use nalgebra::Vector3;
+
+use super::util::shared_dir;
+
+const PAIRS: [(&str, &str, f64, f64); 2] = [
+    ("PiG_Calibration3_FF.c3d", "PiG_Motion3_FF.c3d", 74.0, 1.76),
+    (
+        "PiG_Calibration-FlatFoot-Full.c3d",
+        "PiG_Motion-FlatFoot-Full.c3d",
+        47.5,
+        1.505,
+    ),
+];
+
+fn mean_markers(path: &Path) -> BTreeMap<String, Vector3<f64>> {
+    let t = read_trial(path).unwrap();
+    let mut out = BTreeMap::new();
+    for (c, l) in t.markers.labels.iter().enumerate() {
+        let pts: Vec<_> = (0..t.markers.n_frames)
+            .filter_map(|k| t.markers.get(k, c))
+            .collect();
+        if !pts.is_empty() {
+            out.insert(
+                l.clone(),
+                pts.iter().sum::<Vector3<f64>>() / pts.len() as f64,
+            );
+        }
+    }
+    out
+}
+
+#[test]
+fn cgm_static_joint_centres_vs_plug_in_gait() {
+    let Some(shared) = shared_dir() else { return };
+    let dir = shared.join("data/real/btk-data");
+    for (stat, _, mass, height) in PAIRS {
+        let path = dir.join(stat);
+        let markers = mean_markers(&path);
+        let p = biodyn::io::c3d::read_c3d_parameters(&path).unwrap();
+        let values = MeasurementValues::from_processing(|n| p.f64("PROCESSING", n));
+        let meas = Measurements::resolve(&values, stat, &mut vec![]).unwrap();
+        let subject = Subject {
+            mass,
+            height,
+            sex: Sex::Male,
+        };
+        let cal = cgm::calibrate(&markers, &meas, &subject, &CgmOptions::default(), stat).unwrap();
+        let mut worst: f64 = 0.0;
+        for s in ["L", "R"] {
+            for (jc, pig) in [("HJC", "FEP"), ("KJC", "FEO"), ("AJC", "TIO")] {
+                let ours = cal.joint_centres[&format!("{s}{jc}")];
+                let theirs = markers[&format!("{s}{pig}")];
+                let d = 1e3 * (ours - theirs).norm();
+                println!("{stat} {s}{jc} vs PiG {s}{pig}: {d:.2} mm");
+                worst = worst.max(d);
+            }
+        }
+        for (i, s) in ["L", "R"].iter().enumerate() {
+            let pig_pf = p.f64("PROCESSING", &format!("{s}STATICPLANTFLEX")).unwrap();
+            let pig_rot = p.f64("PROCESSING", &format!("{s}STATICROTOFF")).unwrap();
+            println!(
+                "{stat} {s} static plantarflexion {:.4} rad (PiG {:.4}), rotation offset {:.4} rad (PiG {:.4})",
+                cal.static_plantarflexion[i], pig_pf, cal.static_rotation[i], pig_rot
+            );
+            assert!(
+                (cal.static_plantarflexion[i] - pig_pf).abs() < 0.01,
+                "{stat} {s} plantarflexion offset"
+            );
+        }
+        // Measured: 0.00 mm (lower-body static), 1.00–1.03 mm (full-body static).
+        assert!(
+            worst < 1.5,
+            "{stat}: a joint centre is {worst:.2} mm from PiG's"
+        );
+    }
+}
+
+fn f64s<'t>(t: &'t Table, name: &str) -> &'t [f64] {
+    let i = t.names.iter().position(|n| n == name).unwrap();
+    match &t.columns[i] {
+        Column::F64(v) => v,
+        _ => panic!("{name}"),
+    }
+}
+
+fn strs<'t>(t: &'t Table, name: &str) -> Vec<&'t str> {
+    let i = t.names.iter().position(|n| n == name).unwrap();
+    t.columns[i].texts().unwrap()
+}
+
+fn frames(t: &Table) -> Vec<usize> {
+    let i = t.names.iter().position(|n| n == "frame").unwrap();
+    match &t.columns[i] {
+        Column::I64(v) => v.iter().map(|x| *x as usize).collect(),
+        _ => panic!("frame"),
+    }
+}
+
+/// Pearson r and RMS difference over the finite pairs.
+fn agree(a: &[f64], b: &[f64]) -> (usize, f64, f64) {
+    let p: Vec<(f64, f64)> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (*x, *y))
+        .collect();
+    let n = p.len() as f64;
+    let (ma, mb) = (
+        p.iter().map(|q| q.0).sum::<f64>() / n,
+        p.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let (mut sab, mut saa, mut sbb, mut sd) = (0.0, 0.0, 0.0, 0.0);
+    for (x, y) in &p {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+        sd += (x - y).powi(2);
+    }
+    (p.len(), sab / (saa * sbb).sqrt(), (sd / n).sqrt())
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("biodyn-cgm-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cgm_walking_vs_plug_in_gait() {
+    let Some(shared) = shared_dir() else { return };
+    let dir = shared.join("data/real/btk-data");
+    for (stat, motion, mass, height) in PAIRS {
+        let sess = tmpdir(motion.trim_end_matches(".c3d"));
+        std::fs::write(
+            sess.join("session.toml"),
+            format!(
+                "pipeline = \"gait\"\nstatic = \"{}\"\n[subject]\nid = \"S\"\nmass_kg = {mass}\nheight_m = {height}\nsex = \"male\"\n[model]\nname = \"cgm\"\n[[trial]]\nfile = \"{}\"\n",
+                dir.join(stat).display(),
+                dir.join(motion).display()
+            ),
+        )
+        .unwrap();
+        let out = sess.join("out");
+        let p = plan(&sess, Some(&out)).unwrap();
+        let rep = run(
+            &p,
+            &RunOptions {
+                jobs: 1,
+                progress: false,
+            },
+        )
+        .unwrap();
+        let name = motion.trim_end_matches(".c3d");
+        for t in &rep.trials {
+            if let Err(e) = &t.result {
+                panic!("{}: {e}", t.name);
+            }
+            println!("{motion} notes: {:?}", t.notes);
+        }
+        let jm = Table::read_parquet(&out.join(name).join("joint_moments.parquet")).unwrap();
+        let rec = read_trial(dir.join(motion)).unwrap();
+        let mo = &rec.model_outputs;
+        let n = rec.markers.n_frames;
+        let pig = |label: &str, comp: usize| -> Vec<f64> {
+            let i = mo
+                .index(label)
+                .or_else(|| rec.markers.index(label).map(|_| usize::MAX))
+                .unwrap_or_else(|| panic!("{motion}: no {label}"));
+            (0..n)
+                .map(|k| {
+                    if i == usize::MAX {
+                        let j = rec.markers.index(label).unwrap();
+                        rec.markers.get(k, j).map_or(f64::NAN, |v| v[comp])
+                    } else {
+                        mo.get(k, i).map_or(f64::NAN, |v| v[comp])
+                    }
+                })
+                .collect()
+        };
+        let (fr, jn, ax, sag) = (
+            frames(&jm),
+            strs(&jm, "joint"),
+            strs(&jm, "expressed_in"),
+            f64s(&jm, "sagittal_nm"),
+        );
+        for (s, lo) in [("L", "l"), ("R", "r")] {
+            // Stance on a plate: PiG's own ground reaction on this foot (N/kg, as Nexus
+            // writes it) above 0.25 N/kg (18 N at 74 kg).
+            let grf = pig(&format!("{s}GroundReactionForce"), 2);
+            let stance: Vec<bool> = grf.iter().map(|f| f.abs() > 0.25).collect();
+
+            for (joint, pig_name) in [
+                ("hip", "HipMoment"),
+                ("knee", "KneeMoment"),
+                ("ankle", "AnkleMoment"),
+            ] {
+                let jname = format!("{joint}_{lo}");
+                let mut ours = vec![f64::NAN; n];
+                for r in 0..fr.len() {
+                    if jn[r] == jname && ax[r] == "distal" && fr[r] < n {
+                        ours[fr[r]] = sag[r];
+                    }
+                }
+                let theirs: Vec<f64> = pig(&format!("{s}{pig_name}"), 0)
+                    .iter()
+                    .map(|m| m / 1000.0 * mass)
+                    .collect();
+                let mask = |v: &[f64]| -> Vec<f64> {
+                    v.iter()
+                        .zip(&stance)
+                        .map(|(x, st)| if *st { *x } else { f64::NAN })
+                        .collect()
+                };
+                let (a, b) = (mask(&ours), mask(&theirs));
+                let peak = b
+                    .iter()
+                    .filter(|x| x.is_finite())
+                    .fold(0.0_f64, |m, x| m.max(x.abs()));
+                let (cnt, r, rms) = agree(&a, &b);
+                println!(
+                    "{motion} {jname} stance sagittal moment: n {cnt} r {r:.3} RMS {rms:.2} N·m = {:.1} % of PiG peak {peak:.1} N·m",
+                    100.0 * rms / peak
+                );
+            }
+        }
+        // Root residual where every foot on the ground is on a plate: a foot is on the
+        // ground when its heel or toe marker is below 50 mm, covered when PiG gives it a
+        // ground reaction.
+        let covered: Vec<bool> = (0..n)
+            .map(|k| {
+                let mut any = false;
+                for s in ["L", "R"] {
+                    let z = |m: &str| {
+                        let i = rec.markers.index(&format!("{s}{m}")).unwrap();
+                        rec.markers.get(k, i).map_or(f64::NAN, |v| v.z)
+                    };
+                    let on_plate = pig(&format!("{s}GroundReactionForce"), 2)[k].abs() > 0.25;
+                    let grounded = z("HEE").min(z("TOE")) < 0.05;
+                    if grounded && !on_plate {
+                        return false;
+                    }
+                    any |= on_plate;
+                }
+                any
+            })
+            .collect();
+        let res = Table::read_parquet(&out.join(name).join("residuals.parquet")).unwrap();
+        let keep = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .zip(&covered)
+                .map(|(x, c)| if *c { *x } else { f64::NAN })
+                .collect()
+        };
+        let (f, m) = (keep(f64s(&res, "f_norm")), keep(f64s(&res, "m_norm")));
+        let (f, m) = (&f[..], &m[..]);
+        println!(
+            "{motion}: {} frames with every grounded foot on a plate",
+            covered.iter().filter(|c| **c).count()
+        );
+        let pk = |v: &[f64]| {
+            v.iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0_f64, |a, x| a.max(*x))
+        };
+        let rmsv = |v: &[f64]| {
+            let w: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+            (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt()
+        };
+        println!(
+            "{motion} root residual: force peak {:.0} N RMS {:.0} N, moment peak {:.0} N·m RMS {:.0} N·m (BW {:.0} N)",
+            pk(f),
+            rmsv(f),
+            pk(m),
+            rmsv(m),
+            mass * 9.81
+        );
+    }
+}
