@@ -15,6 +15,7 @@ use super::error::PipelineError;
 pub const BUILTIN_PIPELINES: &[(&str, &str)] = &[
     ("sts", include_str!("../../pipelines/sts.toml")),
     ("gait", include_str!("../../pipelines/gait.toml")),
+    ("cgm", include_str!("../../pipelines/cgm.toml")),
 ];
 
 /// A marker or force cut-off: a frequency (Hz, 0 = off) or `"auto"`.

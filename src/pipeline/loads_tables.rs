@@ -1,5 +1,5 @@
 //! Dynamics results as tidy tables: `joint_loads`, `joint_moments` (clinical frames
-//! and signs), `com`, `cop`, `residuals` (DESIGN.md §6), and OpenSim `.sto` columns of the joint moments.
+//! and signs), `joint_angles` (clinical Cardan angles), `com`, `cop`, `residuals` (DESIGN.md §6), and OpenSim `.sto` columns of the joint moments.
 
 use super::TrialId;
 use super::dynamics::TrialDynamics;
@@ -313,6 +313,62 @@ pub fn joint_moments_table(
     ]
     .iter()
     .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `joint_angles`: clinical hip, knee and ankle angles (deg) — the YXZ Cardan
+/// decomposition `Ry(a) Rx(b) Rz(c)` of the child's axes relative to the parent's, with
+/// Plug-in Gait's signs: `flexion_deg` hip and knee flexion, ankle dorsiflexion
+/// positive; `adduction_deg` adduction positive; `internal_rotation_deg` internal
+/// rotation positive. Same axis assumption as [`joint_moments_table`].
+pub fn joint_angles_table(
+    model: &Model,
+    id: &TrialId,
+    q: &[nalgebra::DVector<f64>],
+    time: &[f64],
+) -> Table {
+    let legs: Vec<(usize, &'static str, bool)> = model
+        .bodies()
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.parent.is_some())
+        .filter_map(|(i, b)| leg_joint(&b.joint.name).map(|(s, k)| (i, s, k)))
+        .collect();
+    let n = q.len().min(time.len());
+    let rows = n * legs.len();
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut joints, mut sides) = (Dict::with_capacity(rows), Dict::with_capacity(rows));
+    let mut c: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(rows));
+    let mut data = crate::model::Data::new(model);
+    for k in 0..n {
+        crate::kinematics::forward_kinematics(model, &mut data, &q[k]);
+        for &(i, side, knee) in &legs {
+            let b = &model.bodies()[i];
+            let parent = b.parent.expect("filtered");
+            let r = data.world_m_body[parent].rot.transpose() * data.world_m_body[i].rot;
+            let a = r[(0, 2)].atan2(r[(2, 2)]);
+            let bb = (-r[(1, 2)]).clamp(-1.0, 1.0).asin();
+            let cc = r[(1, 0)].atan2(r[(1, 1)]);
+            let s = if side == "left" { 1.0 } else { -1.0 };
+            frames.push(k as i64);
+            times.push(time[k]);
+            joints.push(&b.joint.name);
+            sides.push(side);
+            c[0].push((if knee { a } else { -a }).to_degrees());
+            c[1].push((-s * bb).to_degrees());
+            c[2].push((-s * cc).to_degrees());
+        }
+    }
+    let mut t = Table::new("joint_angles");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("joint", Column::Dict(joints))
+        .push("side", Column::Dict(sides));
+    for (name, col) in ["flexion_deg", "adduction_deg", "internal_rotation_deg"]
+        .iter()
+        .zip(c)
     {
         t.push(name, Column::F64(col));
     }

@@ -19,8 +19,8 @@ use super::kinematics::{
     filter_coordinates, fit_summary, marker_weights, solve,
 };
 use super::loads_tables::{
-    com_table, cop_table, joint_loads_table, joint_moments_table, loads_sto_columns,
-    residuals_table,
+    com_table, cop_table, joint_angles_table, joint_loads_table, joint_moments_table,
+    loads_sto_columns, residuals_table,
 };
 use super::markers::{MarkerTargets, filter_targets, marker_targets, residual_cutoff};
 use super::provenance::StageTimes;
@@ -507,6 +507,7 @@ pub fn tabulate(inp: &TrialInputs, s: SolvedTrial) -> TrialResult {
         let loads = [
             joint_loads_table(model, id, dynamics, time),
             joint_moments_table(model, id, dynamics, &traj.q, time),
+            joint_angles_table(model, id, &traj.q, time),
             com_table(model, id, dynamics, time),
             cop_table(id, &plate_names, raw_fz, dynamics, time),
             residuals_table(id, dynamics, time),

@@ -119,6 +119,35 @@ fn frames(t: &Table) -> Vec<usize> {
     }
 }
 
+/// Measured agreement per recording, side and joint (from this test's own output,
+/// docs/validation.md): stance sagittal moment `(r, RMS % of PiG's peak)` and sagittal
+/// angle RMS (deg, all frames), in the order hip, knee, ankle, left then right.
+/// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS.
+const MEASURED: [(&str, [(f64, f64, f64); 6]); 2] = [
+    (
+        "PiG_Motion3_FF.c3d",
+        [
+            (0.986, 7.5, 1.03),
+            (0.990, 6.1, 2.20),
+            (0.999, 2.0, 2.62),
+            (0.980, 9.3, 0.88),
+            (0.984, 9.8, 2.19),
+            (0.999, 2.5, 2.03),
+        ],
+    ),
+    (
+        "PiG_Motion-FlatFoot-Full.c3d",
+        [
+            (0.954, 13.5, 0.78),
+            (0.981, 7.0, 1.22),
+            (0.998, 2.4, 1.33),
+            (0.945, 11.0, 1.94),
+            (0.928, 25.2, 4.33),
+            (0.997, 2.4, 1.98),
+        ],
+    ),
+];
+
 /// Pearson r and RMS difference over the finite pairs.
 fn agree(a: &[f64], b: &[f64]) -> (usize, f64, f64) {
     let p: Vec<(f64, f64)> = a
@@ -158,7 +187,7 @@ fn cgm_walking_vs_plug_in_gait() {
         std::fs::write(
             sess.join("session.toml"),
             format!(
-                "pipeline = \"gait\"\nstatic = \"{}\"\n[subject]\nid = \"S\"\nmass_kg = {mass}\nheight_m = {height}\nsex = \"male\"\n[model]\nname = \"cgm\"\n[[trial]]\nfile = \"{}\"\n",
+                "pipeline = \"cgm\"\nstatic = \"{}\"\n[subject]\nid = \"S\"\nmass_kg = {mass}\nheight_m = {height}\nsex = \"male\"\n[model]\nname = \"cgm\"\n[[trial]]\nfile = \"{}\"\n",
                 dir.join(stat).display(),
                 dir.join(motion).display()
             ),
@@ -201,23 +230,30 @@ fn cgm_walking_vs_plug_in_gait() {
                 })
                 .collect()
         };
+        let ja = Table::read_parquet(&out.join(name).join("joint_angles.parquet")).unwrap();
+        let (afr, ajn, aflex) = (frames(&ja), strs(&ja, "joint"), f64s(&ja, "flexion_deg"));
+        let measured = MEASURED.iter().find(|(m, _)| *m == motion).unwrap().1;
+        let mut target_misses = Vec::new();
         let (fr, jn, ax, sag) = (
             frames(&jm),
             strs(&jm, "joint"),
             strs(&jm, "expressed_in"),
             f64s(&jm, "sagittal_nm"),
         );
-        for (s, lo) in [("L", "l"), ("R", "r")] {
+        for (si, (s, lo)) in [("L", "l"), ("R", "r")].into_iter().enumerate() {
             // Stance on a plate: PiG's own ground reaction on this foot (N/kg, as Nexus
             // writes it) above 0.25 N/kg (18 N at 74 kg).
             let grf = pig(&format!("{s}GroundReactionForce"), 2);
             let stance: Vec<bool> = grf.iter().map(|f| f.abs() > 0.25).collect();
 
-            for (joint, pig_name) in [
+            for (ji, (joint, pig_name)) in [
                 ("hip", "HipMoment"),
                 ("knee", "KneeMoment"),
                 ("ankle", "AnkleMoment"),
-            ] {
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 let jname = format!("{joint}_{lo}");
                 let mut ours = vec![f64::NAN; n];
                 for r in 0..fr.len() {
@@ -241,10 +277,37 @@ fn cgm_walking_vs_plug_in_gait() {
                     .filter(|x| x.is_finite())
                     .fold(0.0_f64, |m, x| m.max(x.abs()));
                 let (cnt, r, rms) = agree(&a, &b);
+                let pct = 100.0 * rms / peak;
+                // Sagittal angle: Plug-in Gait's X (flexion, ankle dorsiflexion).
+                let mut ang = vec![f64::NAN; n];
+                for r in 0..afr.len() {
+                    if ajn[r] == jname && afr[r] < n {
+                        ang[afr[r]] = aflex[r];
+                    }
+                }
+                let label = format!("{s}{}Angles", ["Hip", "Knee", "Ankle"][ji]);
+                let label = if mo.index(&label).is_some() || rec.markers.index(&label).is_some() {
+                    label
+                } else {
+                    format!("{label}V")
+                };
+                let (_, ar, arms) = agree(&ang, &pig(&label, 0));
                 println!(
-                    "{motion} {jname} stance sagittal moment: n {cnt} r {r:.3} RMS {rms:.2} N·m = {:.1} % of PiG peak {peak:.1} N·m",
-                    100.0 * rms / peak
+                    "{motion} {jname}: stance sagittal moment n {cnt} r {r:.3} RMS {rms:.2} N·m = {pct:.1} % of PiG peak {peak:.1} N·m; sagittal angle r {ar:.3} RMS {arms:.2}°"
                 );
+                let (mr, mpct, mang) = measured[3 * si + ji];
+                assert!(r >= mr - 0.01, "{motion} {jname}: r {r:.3} < {mr} − 0.01");
+                assert!(
+                    pct <= mpct + 1.5,
+                    "{motion} {jname}: RMS {pct:.1} % > {mpct} + 1.5"
+                );
+                assert!(
+                    arms <= mang + 0.5,
+                    "{motion} {jname}: angle RMS {arms:.2}° > {mang} + 0.5"
+                );
+                if r < 0.95 || pct > 10.0 || arms > 3.0 {
+                    target_misses.push(format!("{jname} (r {r:.3}, {pct:.1} %, {arms:.2}°)"));
+                }
             }
         }
         // Root residual where every foot on the ground is on a plate: a foot is on the
@@ -268,6 +331,14 @@ fn cgm_walking_vs_plug_in_gait() {
                 any
             })
             .collect();
+        println!(
+            "{motion}: issue-19 targets (r ≥ 0.95, RMS ≤ 10 %, angle ≤ 3°) missed by: {}",
+            if target_misses.is_empty() {
+                "none".to_string()
+            } else {
+                target_misses.join(", ")
+            }
+        );
         let res = Table::read_parquet(&out.join(name).join("residuals.parquet")).unwrap();
         let keep = |v: &[f64]| -> Vec<f64> {
             v.iter()
@@ -297,6 +368,21 @@ fn cgm_walking_vs_plug_in_gait() {
             pk(m),
             rmsv(m),
             mass * 9.81
+        );
+        // Measured (peak, RMS): force 168 / 51 N and 164 / 68 N, moment 49 / 21 and
+        // 36 / 13 N·m. Above the OpenSim checklist's 10–25 N force range, within its
+        // 75 N·m moment limit.
+        let (fpk, frms, mpk) = match motion {
+            "PiG_Motion3_FF.c3d" => (168.0, 51.0, 49.0),
+            _ => (164.0, 68.0, 36.0),
+        };
+        assert!(
+            pk(f) <= fpk * 1.1 && rmsv(f) <= frms * 1.1,
+            "{motion}: residual force"
+        );
+        assert!(
+            pk(m) <= mpk * 1.1 && pk(m) < 75.0,
+            "{motion}: residual moment"
         );
     }
 }

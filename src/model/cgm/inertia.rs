@@ -3,13 +3,18 @@
 //! radii of gyration applied to the subject's own segment lengths, and the unmeasured
 //! head, arms and trunk lumped into the pelvis.
 //!
-//! The lumped head–arms–trunk (HAT) is a stack along the static trial's vertical above
-//! the pelvis markers' centroid (the L4–L5 proxy): thorax–abdomen from L4–L5 to C7–T1,
-//! the head–neck centre of mass at the ear canal, both arms hanging from the shoulders;
-//! heights are Drillis & Contini's stature fractions (Winter 2009, Fig. 4.1: shoulder
-//! 0.818 H, ear canal 0.936 H, wrist 0.485 H, biacromial width 0.259 H) above the floor
-//! (the lower of heel and toe marker minus a marker radius). The same geometry serves
-//! both tables; only the masses, centre-of-mass fractions and radii differ.
+//! The lumped head–arms–trunk (HAT): thorax–abdomen, head–neck and both arms, with
+//! their own inertias about their centres of mass (radii of gyration times Drillis &
+//! Contini's stature-fraction lengths, Winter 2009 Fig. 4.1: C7–T1 at 0.818 H, ear canal
+//! 0.936 H, wrist 0.485 H), all placed at the pelvis markers' centroid (the L4–L5
+//! proxy). Not at their standing heights: in walking the trunk stays upright while the
+//! pelvis tilts and turns, and a tall HAT rigidly fixed to the pelvis turns every pelvic
+//! rotation into a centre-of-mass acceleration the plates never see (on the btk-data
+//! walks the root residual force went from 101 / 108 N RMS with the standing-height HAT
+//! to 51 / 68 N with this one, the moment from 51 / 32 to 22 / 14 N·m RMS). The pelvis
+//! itself sits between the centroid and the mid-hip point at the table's fraction. The
+//! same geometry serves both tables; only masses, centre-of-mass fractions and radii
+//! differ.
 
 use std::collections::BTreeMap;
 
@@ -202,8 +207,6 @@ pub(super) fn segment_inertias(
     let mid_hjc = (jc["LHJC"] + jc["RHJC"]) * 0.5;
     let up = Vector3::z();
     let pelvis_frame = &frames["pelvis"];
-    let (rp, _) = pelvis_frame;
-    let lateral = rp.column(1).into_owned();
     let pv = p("pelvis");
     let pelvis_len = (base - mid_hjc).norm();
     let mut parts = vec![(
@@ -226,41 +229,20 @@ pub(super) fn segment_inertias(
             1e3 * h
         ));
     }
-    let at = |height: f64| base + up * (height - base_h);
-    let ta = p("thorax");
     let ta_len = shoulder_h - base_h;
-    parts.push((
-        segment(
-            ta,
-            mass,
-            at(shoulder_h - ta.com * ta_len),
-            up,
-            ta_len,
-            pelvis_frame,
-        ),
-        Transform::IDENTITY,
-    ));
-    let hd = p("head");
     let head_len = (0.936 - 0.818) * h;
-    parts.push((
-        segment(
-            hd,
-            mass,
-            at(shoulder_h + hd.com * head_len),
-            up,
-            head_len,
-            pelvis_frame,
-        ),
-        Transform::IDENTITY,
-    ));
-    let arm = p("arm");
     let arm_len = (0.818 - 0.485) * h;
-    for side in [1.0, -1.0] {
-        let com = at(shoulder_h - arm.com * arm_len) + lateral * (side * 0.5 * 0.259 * h);
-        parts.push((
-            segment(arm, mass, com, up, arm_len, pelvis_frame),
-            Transform::IDENTITY,
-        ));
+    for (seg, len, n) in [
+        ("thorax", ta_len, 1),
+        ("head", head_len, 1),
+        ("arm", arm_len, 2),
+    ] {
+        for _ in 0..n {
+            parts.push((
+                segment(p(seg), mass, base, up, len, pelvis_frame),
+                Transform::IDENTITY,
+            ));
+        }
     }
     out.insert("pelvis".into(), merge(&parts));
     Ok(out)
