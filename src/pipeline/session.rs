@@ -426,7 +426,13 @@ pub fn cgm_calibration(
         hip: m.hip.unwrap_or_default(),
         flat_foot: m.flat_foot.unwrap_or(true),
     };
-    let mut cal = cgm::calibrate(&mean, &meas, &session.subject(), &opts, &file)
+    let sub = session.subject();
+    let subject = cgm::CgmSubject {
+        mass: sub.mass,
+        height: sub.height,
+        sex: sub.sex,
+    };
+    let mut cal = cgm::calibrate(&mean, &meas, &subject, &opts, &file)
         .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
     notes.append(&mut cal.notes);
     cal.notes = notes;

@@ -17,8 +17,7 @@ use std::path::{Path, PathBuf};
 
 use biodyn::io::read_trial;
 use biodyn::model::bsp::Sex;
-use biodyn::model::builtin::Subject;
-use biodyn::model::cgm::{self, CgmOptions, MeasurementValues, Measurements};
+use biodyn::model::cgm::{self, CgmOptions, CgmSubject, MeasurementValues, Measurements};
 use biodyn::pipeline::runner::{RunOptions, plan, run};
 use biodyn::table::{Column, Table};
 use nalgebra::Vector3;
@@ -62,7 +61,7 @@ fn cgm_static_joint_centres_vs_plug_in_gait() {
         let p = biodyn::io::c3d::read_c3d_parameters(&path).unwrap();
         let values = MeasurementValues::from_processing(|n| p.f64("PROCESSING", n));
         let meas = Measurements::resolve(&values, stat, &mut vec![]).unwrap();
-        let subject = Subject {
+        let subject = CgmSubject {
             mass,
             height,
             sex: Sex::Male,
@@ -123,7 +122,10 @@ fn frames(t: &Table) -> Vec<usize> {
 /// docs/validation.md): stance sagittal moment `(r, RMS % of PiG's peak)` and sagittal
 /// angle RMS (deg, all frames), in the order hip, knee, ankle, left then right.
 /// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS.
-const MEASURED: [(&str, [(f64, f64, f64); 6]); 2] = [
+/// `(r, RMS % of PiG peak, angle RMS °)` of one joint.
+type Agreement = (f64, f64, f64);
+
+const MEASURED: [(&str, [Agreement; 6]); 2] = [
     (
         "PiG_Motion3_FF.c3d",
         [

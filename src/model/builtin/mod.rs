@@ -90,9 +90,31 @@ pub fn by_name(name: &str, subject: &Subject) -> Result<Model, ModelError> {
         "arm3" => arm3(&super::bsp::SubjectTable::seed002(1).expect("subject 1 exists")),
         "trunk3" => trunk3(subject),
         "huston17" => huston17(),
-        "cgm" => super::cgm::cgm(subject),
+        "cgm" => cgm(subject),
         other => Err(ModelError::UnknownBuiltin {
             name: other.to_string(),
         }),
     }
+}
+
+/// The built-in `cgm`: the CGM calibration ([`super::cgm::calibrate`]) on a typical
+/// standing pose scaled to `subject`'s stature ([`super::cgm::typical_static`]).
+/// Sessions replace it by the calibration on their own static trial.
+pub fn cgm(subject: &Subject) -> Result<Model, ModelError> {
+    use super::cgm::{CgmError, CgmOptions, CgmSubject, calibrate, typical_static};
+    let (markers, meas) = typical_static(subject.height);
+    let s = CgmSubject {
+        mass: subject.mass,
+        height: subject.height,
+        sex: subject.sex,
+    };
+    calibrate(&markers, &meas, &s, &CgmOptions::default(), "built-in cgm")
+        .map(|c| c.model)
+        .map_err(|e| match e {
+            CgmError::Model(m) => m,
+            other => ModelError::BadParameter {
+                model: "cgm".into(),
+                what: other.to_string(),
+            },
+        })
 }

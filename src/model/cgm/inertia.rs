@@ -20,9 +20,9 @@ use std::collections::BTreeMap;
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::CgmSubject;
 use super::Measurements;
 use crate::model::bsp::{Sex, deleva, dempster, merge};
-use crate::model::builtin::Subject;
 use crate::spatial::{Inertia, Transform};
 
 /// Which body-segment-parameter table the CGM uses.
@@ -138,7 +138,7 @@ pub(super) fn segment_inertias(
     markers: &BTreeMap<String, Vector3<f64>>,
     frames: &BTreeMap<String, (Matrix3<f64>, Vector3<f64>)>,
     jc: &BTreeMap<String, Vector3<f64>>,
-    subject: &Subject,
+    subject: &CgmSubject,
     table: BspTable,
     meas: &Measurements,
 ) -> Result<BTreeMap<String, Inertia>, String> {

@@ -1,10 +1,24 @@
 use super::*;
-use crate::kinematics::{forward_kinematics, frame_position_world};
-use crate::model::{Data, write_quat};
+use crate::model::write_quat;
 use nalgebra::{DVector, UnitQuaternion};
 
-fn subject() -> Subject {
-    Subject {
+/// World placement of every body at `q` (the model room's own forward kinematics:
+/// parent ∘ joint placement ∘ joint transform).
+fn world(model: &Model, q: &DVector<f64>) -> Vec<Transform> {
+    let mut w: Vec<Transform> = Vec::with_capacity(model.nbodies());
+    for b in model.bodies() {
+        let j = &b.joint;
+        let local = j.placement * j.kind.transform(&q.as_slice()[j.idx_q..j.idx_q + j.nq()]);
+        w.push(match b.parent {
+            Some(p) => w[p] * local,
+            None => local,
+        });
+    }
+    w
+}
+
+fn subject() -> CgmSubject {
+    CgmSubject {
         mass: 74.0,
         height: 1.76,
         sex: crate::model::bsp::Sex::Male,
@@ -45,11 +59,10 @@ fn static_pose_reproduces_markers_and_joint_centres() {
     // 6 (root) + 2 × (3 + 3 + 2).
     assert_eq!(model.nv(), 22);
     let q = static_q(model, &cal);
-    let mut data = Data::new(model);
-    forward_kinematics(model, &mut data, &q);
+    let w = world(model, &q);
     for (name, p) in &markers {
-        let f = model.frame_index(name).unwrap();
-        let got = frame_position_world(model, &data, f);
+        let f = &model.frames()[model.frame_index(name).unwrap()];
+        let got = (w[f.body] * f.placement).trans;
         assert!(
             (got - p).norm() < 1e-9,
             "{name}: {} mm",
@@ -60,7 +73,7 @@ fn static_pose_reproduces_markers_and_joint_centres() {
     for (s, lo) in [("L", "l"), ("R", "r")] {
         for (jc, body) in [("HJC", "thigh"), ("KJC", "shank"), ("AJC", "foot")] {
             let b = model.body_index(&format!("{body}_{lo}")).unwrap();
-            let o = data.world_m_body[b];
+            let o = w[b];
             assert!((o.trans - cal.joint_centres[&format!("{s}{jc}")]).norm() < 1e-9);
             let (r, _) = cal.segment_frames[&format!("{body}_{lo}")];
             assert!((o.rot - r).norm() < 1e-9, "{body}_{lo} axes");
@@ -100,16 +113,15 @@ fn universal_ankle_keeps_the_foot_dorsal_axis_off_the_ankle_axis() {
     let cal = calibrate(&markers, &meas, &subject(), &CgmOptions::default(), "test").unwrap();
     let model = &cal.model;
     let mut q = static_q(model, &cal);
-    let mut data = Data::new(model);
     for b in model.bodies() {
         if let JointKind::Universal { axis1, axis2 } = b.joint.kind {
             assert!(axis1.dot(&axis2).abs() < 1e-12, "{}", b.name);
             for (a1, a2) in [(0.4, -0.3), (-0.7, 0.5), (1.2, 0.9)] {
                 q[b.joint.idx_q] = a1;
                 q[b.joint.idx_q + 1] = a2;
-                forward_kinematics(model, &mut data, &q);
-                let shank = data.world_m_body[b.parent.unwrap()];
-                let foot = data.world_m_body[model.body_index(&b.name).unwrap()];
+                let w = world(model, &q);
+                let shank = w[b.parent.unwrap()];
+                let foot = w[model.body_index(&b.name).unwrap()];
                 let ankle_axis_world = shank.rot * b.joint.placement.rot * axis1.into_inner();
                 let dorsal_world = foot.rot * axis2.into_inner();
                 assert!(ankle_axis_world.dot(&dorsal_world).abs() < 1e-12);
