@@ -388,3 +388,67 @@ fn cgm_walking_vs_plug_in_gait() {
         );
     }
 }
+
+#[test]
+fn cgm_session_errors_name_what_is_missing() {
+    let Some(shared) = shared_dir() else { return };
+    let dir = shared.join("data/real/btk-data");
+    let sess = tmpdir("errors");
+    let write = |extra: &str, stat: Option<&Path>| {
+        let mut s = String::from("pipeline = \"cgm\"\n");
+        if let Some(p) = stat {
+            s += &format!("static = \"{}\"\n", p.display());
+        }
+        s += "[subject]\nid = \"S\"\nmass_kg = 74\nheight_m = 1.76\nsex = \"male\"\n";
+        s += extra;
+        s += &format!(
+            "[[trial]]\nfile = \"{}\"\n",
+            dir.join("PiG_Motion3_FF.c3d").display()
+        );
+        std::fs::write(sess.join("session.toml"), s).unwrap();
+    };
+    // No static trial.
+    write("[model]\nname = \"cgm\"\n", None);
+    let e = plan(&sess, None).unwrap_err().to_string();
+    assert!(e.contains("static") && e.contains("cgm"), "{e}");
+    // CGM options on another model.
+    write(
+        "[model]\nname = \"sts13\"\nbsp = \"dempster\"\n",
+        Some(&dir.join("PiG_Calibration3_FF.c3d")),
+    );
+    let e = plan(&sess, None).unwrap_err().to_string();
+    assert!(e.contains("model.bsp") && e.contains("sts13"), "{e}");
+    // A static without PROCESSING (a TRC): the trial fails at calibration, naming the
+    // first missing measurement, its PROCESSING parameter and the session key.
+    write("[model]\nname = \"cgm\"\n", Some(&dir.join("Gait.trc")));
+    let out = sess.join("out");
+    let rep = run(
+        &plan(&sess, Some(&out)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
+    assert!(
+        e.contains("left leg length") && e.contains("LLEGLENGTH") && e.contains("leg_length_m"),
+        "{e}"
+    );
+    // Given in the session instead, the next missing one is named.
+    write(
+        "leg_length_m = 0.92\nknee_width_m = [0.102, 0.102]\nankle_width_m = 0.07\n[model]\nname = \"cgm\"\n",
+        Some(&dir.join("Gait.trc")),
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    let rep = run(
+        &plan(&sess, Some(&out)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
+    assert!(e.contains("lacks marker") && e.contains("LASI"), "{e}");
+}

@@ -270,14 +270,38 @@ pub fn calibrate(
         offsets.0[i] = xf.z.atan2(xf.x);
         offsets.1[i] = xf.y.atan2(xf.x);
         axes_ankle[i] = ankle_axis;
-        // Foot markers and the ankle centre nearly collinear: warn (the universal ankle
-        // keeps the roll from the shank, a spherical one could not).
-        let spread = cluster_spread(&[ajc, hee, toe]);
-        if spread < 0.02 {
-            notes.push(format!(
-                "foot_{lo}: {s}HEE, {s}TOE and the ankle centre are nearly collinear (spread {:.1} mm); the foot's roll is taken from the shank (universal ankle)",
-                1e3 * spread
-            ));
+        // A segment whose markers and joint centre are nearly collinear leaves its roll
+        // about that line to the joint model: say so (the universal ankle keeps the
+        // foot's roll from the shank; a ball hip or knee would leave it to the markers'
+        // small offsets).
+        for (seg, pts, names) in [
+            (
+                format!("thigh_{lo}"),
+                [hjc, thi, kne],
+                ["HJC", "THI", "KNE"],
+            ),
+            (
+                format!("shank_{lo}"),
+                [kjc, tib, ank],
+                ["KJC", "TIB", "ANK"],
+            ),
+            (format!("foot_{lo}"), [ajc, hee, toe], ["AJC", "HEE", "TOE"]),
+        ] {
+            let spread = cluster_spread(&pts);
+            if spread < 0.01 {
+                notes.push(format!(
+                    "{seg}: {s}{}, {s}{} and {s}{} are nearly collinear in the static trial (spread {:.1} mm){}",
+                    names[0],
+                    names[1],
+                    names[2],
+                    1e3 * spread,
+                    if seg.starts_with("foot") {
+                        "; the foot's roll is taken from the shank (universal ankle)"
+                    } else {
+                        "; its rotation about that line is poorly determined"
+                    }
+                ));
+            }
         }
         foot_rel[i] = (r_unc, hjc, kjc);
         for (n, p) in [("HJC", hjc), ("KJC", kjc), ("AJC", ajc)] {
@@ -405,8 +429,10 @@ pub fn calibrate(
     })
 }
 
-/// Smallest spread (m) of a point cluster: the smallest singular value of the centred
-/// points divided by √n (0 for collinear points).
+/// Spread (m) of a point cluster about its best-fit line: the RMS distance of the
+/// points from that line's direction, i.e. `√(λ₂ / n)` with λ₂ the second-largest
+/// eigenvalue of the centred scatter matrix (0 for collinear points; three points are
+/// always coplanar, so the smallest eigenvalue says nothing).
 pub fn cluster_spread(p: &[Vector3<f64>]) -> f64 {
     let n = p.len() as f64;
     let c = p.iter().sum::<Vector3<f64>>() / n;
@@ -415,8 +441,9 @@ pub fn cluster_spread(p: &[Vector3<f64>]) -> f64 {
         let d = x - c;
         cov += d * d.transpose();
     }
-    let ev = cov.symmetric_eigenvalues();
-    (ev.min().max(0.0) / n).sqrt()
+    let mut ev: Vec<f64> = cov.symmetric_eigenvalues().iter().copied().collect();
+    ev.sort_by(f64::total_cmp);
+    (ev[1].max(0.0) / n).sqrt()
 }
 
 /// A typical standing static (lab +z up, facing +x; m) scaled to `height` (m), and the

@@ -185,3 +185,25 @@ fn dempster_and_deleva_both_conserve_mass() {
         assert!((m - want).abs() < 1e-9, "{bsp:?} thigh {m}");
     }
 }
+
+#[test]
+fn nearly_collinear_segment_markers_are_reported() {
+    let (mut markers, meas) = typical_static(1.76);
+    let cal = calibrate(&markers, &meas, &subject(), &CgmOptions::default(), "t").unwrap();
+    assert!(
+        !cal.notes.iter().any(|n| n.contains("collinear")),
+        "{:?}",
+        cal.notes
+    );
+    // Put the left heel marker on the line from the ankle centre to the toe.
+    let (ajc, toe) = (cal.joint_centres["LAJC"], markers["LTOE"]);
+    markers.insert("LHEE".into(), ajc + (ajc - toe) * 0.3);
+    let cal = calibrate(&markers, &meas, &subject(), &CgmOptions::default(), "t").unwrap();
+    assert!(
+        cal.notes
+            .iter()
+            .any(|n| n.starts_with("foot_l:") && n.contains("collinear")),
+        "{:?}",
+        cal.notes
+    );
+}
