@@ -88,6 +88,11 @@ fn cgm_static_joint_centres_vs_plug_in_gait() {
                 (cal.static_plantarflexion[i] - pig_pf).abs() < 0.01,
                 "{stat} {s} plantarflexion offset"
             );
+            // Measured: within 0.0003–0.008 rad.
+            assert!(
+                (cal.static_rotation[i] - pig_rot).abs() < 0.012,
+                "{stat} {s} rotation offset"
+            );
         }
         // Measured: 0.00 mm (lower-body static), 1.00–1.03 mm (full-body static).
         assert!(

@@ -139,7 +139,8 @@ pub struct CgmCalibration {
     /// foot axis, positive when the ankle→toe line points further down.
     pub static_plantarflexion: Sided,
     /// Static rotation offset `[left, right]` (rad) about the foot's dorsal axis,
-    /// positive when the anatomical axis points further left than ankle→toe.
+    /// positive when the anatomical axis points further medially than ankle→toe (both
+    /// sides, as Plug-in Gait's `L/RStaticRotOff`).
     pub static_rotation: Sided,
     /// What was assumed or noticed, for the user.
     pub notes: Vec<String>,
@@ -268,7 +269,7 @@ pub fn calibrate(
             .ok_or_else(|| degenerate(&format!("foot_{lo}"), "AJC and TOE coincide"))?;
         let xf = r_unc.transpose() * r_foot.column(0);
         offsets.0[i] = xf.z.atan2(xf.x);
-        offsets.1[i] = xf.y.atan2(xf.x);
+        offsets.1[i] = if left { -1.0 } else { 1.0 } * xf.y.atan2(xf.x);
         axes_ankle[i] = ankle_axis;
         // A segment whose markers and joint centre are nearly collinear leaves its roll
         // about that line to the joint model: say so (the universal ankle keeps the
