@@ -1,7 +1,8 @@
 //! `biodyn gap SESSION_DIR`: diagnose the sim-to-real gap of a session (where the
 //! model and the measurements disagree, which unmodelled effect causes it, how far the
 //! held-out gap shrinks) and write `gap_map`, `gap_effects`, `gap_shrinkage`,
-//! `gap_confounds` (CSV + Parquet) and `gap_summary.json`. The session is solved in
+//! `gap_confounds` (CSV + Parquet), `gap_summary.json` and the HTML page
+//! `report.html` (`report::gap`). The session is solved in
 //! memory by the same pipeline as `biodyn run` (no table of an earlier run is read).
 
 use std::path::PathBuf;
@@ -87,6 +88,14 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
         "closed_ci90": d.closed_ci90,
         "z_gap": d.z_gap,
         "z_after": d.z_after,
+        "verdict_paragraph": crate::report::gap::verdict_paragraph(&d),
+        "selected_estimates": d.selected.iter().filter_map(|s| d.effects.iter().find(|e| &e.name == s)).map(|e| serde_json::json!({
+            "effect": e.name,
+            "correct": crate::report::gap::correct_argument(e),
+            "estimates": e.estimates,
+        })).collect::<Vec<_>>(),
+        "max_cell_z": d.max_cell_z,
+        "thresholds": d.thresholds,
         "cost": d.cost,
         "twin_cost_mean": d.twin_cost_mean,
         "twin_cost_sd": d.twin_cost_sd,
@@ -108,6 +117,22 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
             path: out.join("gap_summary.json").display().to_string(),
             source,
         })
+    })?;
+    let html = crate::report::gap::page(
+        &d,
+        &crate::report::gap::ReportInfo {
+            session: args.session.display().to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        },
+    )?;
+    let report = out.join("report.html");
+    crate::table::atomic_write(&report, |f| {
+        use std::io::Write;
+        f.write_all(html.as_bytes())
+            .map_err(|source| crate::table::TableError::Io {
+                path: report.display().to_string(),
+                source,
+            })
     })?;
     println!("{}: {}", d.verdict.name(), d.text);
     println!(
@@ -177,6 +202,10 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
         Column::F64(rows.iter().map(|r| r.2.linear).collect()),
     )
     .push("sd", Column::F64(rows.iter().map(|r| r.2.sd).collect()))
+    .push(
+        "bias_bound",
+        Column::F64(rows.iter().map(|r| r.2.bias_bound).collect()),
+    )
     .push(
         "ci90_low",
         Column::F64(rows.iter().map(|r| r.2.ci90.0).collect()),

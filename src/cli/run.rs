@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use crate::pipeline::runner::{RunOptions, plan, run as run_session};
+use crate::gap::correct::{Corrections, parse_argument};
+use crate::pipeline::runner::{RunOptions, TrialCorrection, plan, run_corrected};
 
 /// Process a session folder (`session.toml`): calibrate, IK, derivatives, contacts,
 /// inverse dynamics, COM/COP and residuals for every trial; tidy tables (CSV +
@@ -25,6 +26,11 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Apply an effect of `biodyn gap`'s library before processing, SI values in
+    /// parameter order (`time_offset:FP2=0.008`, `cop_offset:FP1=0.010,-0.006`);
+    /// repeatable; overrides the same effect in session.toml's `[corrections]`.
+    #[arg(long = "correct", value_name = "EFFECT=VALUE")]
+    pub correct: Vec<String>,
 }
 
 /// Print the resolved plan of a session without computing anything.
@@ -39,12 +45,33 @@ pub struct PlanArgs {
 
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let p = plan(&args.session, args.out.as_deref())?;
-    let report = run_session(
+    // Corrections: session.toml's table, then --correct (which wins for the same name).
+    let mut list: Vec<(String, Vec<f64>, String)> = p
+        .session
+        .config
+        .corrections
+        .iter()
+        .map(|(k, v)| {
+            (
+                k.clone(),
+                v.values(),
+                format!("{} [corrections]", p.session.file.display()),
+            )
+        })
+        .collect();
+    for a in &args.correct {
+        let (name, values) = parse_argument(a)?;
+        list.retain(|(n, _, _)| *n != name);
+        list.push((name, values, "--correct".to_string()));
+    }
+    let corrections = Corrections::resolve(&p.model, &list)?;
+    let report = run_corrected(
         &p,
         &RunOptions {
             jobs: args.jobs.max(1),
             progress: !args.quiet && std::io::stderr().is_terminal(),
         },
+        (!corrections.is_empty()).then_some(&corrections as &dyn TrialCorrection),
     )?;
     for t in &report.trials {
         match &t.result {

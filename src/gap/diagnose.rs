@@ -41,17 +41,20 @@ pub struct DiagnosisOptions {
     /// (one-sided p ≈ 0.0013 per effect; with ~40 effects screened, ≈ 5 % of null
     /// sessions would see one false acceptance, sim2real §4.5's null target).
     pub z_accept: f64,
-    /// z-score of the session's weighted G2 cost over the twin's above which the gap
-    /// counts as structured, before and after the selected effects: 5. The twin's
-    /// pure-noise floor alone would give 3; it is raised to 5 because the twin, made
-    /// from the already low-passed fit, cannot reproduce the first-pass filter bias
-    /// of content above the cut-off: on five clean synthetic sessions (seeds 1–5) that
-    /// floor measured z = 0.7–4.3 (docs/methods/gap.md, "Measured").
-    pub z_gap: f64,
+    /// Family-wise false-gap rate of the gap test on a session with nothing but
+    /// noise: 0.01. The test has two gates, each at half of it: the session's weighted
+    /// G2 cost and the largest G2 cell z of the gap map, each against its own
+    /// distribution over the twin's replicas (leave-one-replica-out, so the thresholds
+    /// come from the twin's noise floor and account for the number of cells; see
+    /// [`GapThresholds`]).
+    pub false_gap_rate: f64,
     /// Least fraction of the structured gap the selected effects must close on
     /// held-out units for the verdict `explained` (else the best candidate is reported
     /// as partial and the verdict is `unexplained, structured`).
     pub min_closed: f64,
+    /// Cut-off of the twin's raw-band base fit as a multiple of the pipeline's
+    /// ([`super::twin::RAW_BAND_FACTOR`]; 0 = the pipeline's own fit).
+    pub twin_band_factor: f64,
     /// Single effects paired in the pair screen.
     pub top_pairs: usize,
     /// Most effects selected together.
@@ -66,7 +69,8 @@ impl Default for DiagnosisOptions {
             seed: 1,
             effects: None,
             z_accept: 3.0,
-            z_gap: 5.0,
+            false_gap_rate: 0.01,
+            twin_band_factor: super::twin::RAW_BAND_FACTOR,
             min_closed: 0.5,
             top_pairs: 6,
             max_selected: 3,
@@ -110,7 +114,12 @@ pub struct Estimate {
     pub value: f64,
     /// SD: the twin's spread of the estimate and the leave-one-out spread combined.
     pub sd: f64,
-    /// 90 % interval.
+    /// Bound on the bias a structured residual left after the fit can cause:
+    /// `√E₊ · σ_twin` (Cauchy–Schwarz: a residual `e` of weighted norm² `E₊` moves
+    /// the whitened estimate by at most `‖e‖_W` along any direction), `E₊` the remaining
+    /// weighted cost above the twin's mean after the fit (0 when at the noise floor).
+    pub bias_bound: f64,
+    /// 90 % interval: estimate ± (1.645 SD + bias bound).
     pub ci90: (f64, f64),
 }
 
@@ -218,6 +227,24 @@ pub struct LineOfAction {
     pub force_n: f64,
 }
 
+/// The root residual of one trial against time, with the leading effect's fitted
+/// signature, for plots (`report::gap`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TrialSeries {
+    /// Trial.
+    pub trial: String,
+    /// Frame times (s).
+    pub time_s: Vec<f64>,
+    /// Phase index per frame (into `phase_names`).
+    pub phase: Vec<usize>,
+    /// Phase names.
+    pub phase_names: Vec<String>,
+    /// Root residual `Fx Fy Fz` (% BW) and `Mx My Mz` (% BW·height); NaN where invalid.
+    pub residual: Vec<[f64; 6]>,
+    /// The leading effect's (or selected set's) fitted signature `J θ̂`, same units.
+    pub fitted: Vec<[f64; 6]>,
+}
+
 /// The diagnosis of a session.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Diagnosis {
@@ -239,6 +266,10 @@ pub struct Diagnosis {
     pub z_gap: f64,
     /// See [`Diagnosis::z_gap`].
     pub z_after: f64,
+    /// Largest G2 cell z of the gap map (over trials, components, phases, bands).
+    pub max_cell_z: f64,
+    /// The gap test's thresholds, from the twin.
+    pub thresholds: GapThresholds,
     /// Selected effects, in selection order.
     pub selected: Vec<String>,
     /// Held-out structured-gap fraction closed by the selection, and its bootstrap
@@ -259,10 +290,114 @@ pub struct Diagnosis {
     /// Line of action of the mean residual per trial and phase: trial, phase, unit
     /// direction, point nearest the root (m), mean force (N).
     pub lines_of_action: Vec<LineOfAction>,
+    /// Residual and fitted signature per trial; `fitted_effect` names what is fitted
+    /// (the selected set, else the top-ranked single effect).
+    pub series: Vec<TrialSeries>,
+    /// See [`Diagnosis::series`].
+    pub fitted_effect: String,
     /// Wall time of the twin and of the whole diagnosis (s).
     pub twin_seconds: f64,
     /// See [`Diagnosis::twin_seconds`].
     pub seconds: f64,
+}
+
+/// Thresholds of the gap test, derived from the twin's replicas (each replica is
+/// scored against the others, leave-one-replica-out, exactly as the session is scored
+/// against all of them).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct GapThresholds {
+    /// `z_gap` (and the remaining `z_after`) above which the weighted G2 cost is
+    /// structured: the `1 − α/2` quantile of the replicas' leave-one-out cost z-scores
+    /// (Gaussian fit to their mean and SD).
+    pub cost_z: f64,
+    /// Largest G2 cell z above which one cell of the map is structured: the `1 − α/2`
+    /// quantile of the replicas' leave-one-out maxima over the same cells (Gumbel fit
+    /// by moments, the law of a maximum over many cells), so the many cells are one
+    /// family.
+    pub cell_z: f64,
+    /// Family-wise false-gap rate α the two gates share.
+    pub false_gap_rate: f64,
+}
+
+/// Leave-one-out z-scores of `x` (each value against the others' mean and SD).
+fn loo_z(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n < 3 {
+        return vec![];
+    }
+    let (s, ss) = x.iter().fold((0.0, 0.0), |(s, ss), v| (s + v, ss + v * v));
+    x.iter()
+        .map(|v| {
+            let m = (s - v) / (n - 1) as f64;
+            let var = ((ss - v * v) - (n - 1) as f64 * m * m) / (n - 2) as f64;
+            (v - m) / var.max(0.0).sqrt()
+        })
+        .filter(|z| z.is_finite())
+        .collect()
+}
+
+/// Standard normal quantile (Acklam's rational approximation, |error| < 1.2e-9).
+fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549671010739409,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.02425 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.02425 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+/// The gap test's thresholds from the twin: `null_costs` the weighted G2 cost of each
+/// null replica, `cell_maxima` each replica's largest leave-one-out G2 cell z.
+pub fn gap_thresholds(null_costs: &[f64], cell_maxima: &[f64], alpha: f64) -> GapThresholds {
+    let q = 1.0 - 0.5 * alpha.clamp(1e-6, 0.5);
+    let (m, sd) = mean_sd(&loo_z(null_costs));
+    let cost_z = m + normal_quantile(q) * sd;
+    let (mm, msd) = mean_sd(cell_maxima);
+    let beta = msd * 6f64.sqrt() / std::f64::consts::PI;
+    let mu = mm - 0.577_215_664_9 * beta;
+    let cell_z = mu - beta * (-q.ln()).ln();
+    GapThresholds {
+        cost_z,
+        cell_z,
+        false_gap_rate: alpha,
+    }
 }
 
 /// Suggest what separates two effect kinds.
@@ -326,7 +461,13 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         }
         lib.retain(|e| names.iter().any(|n| e.name().starts_with(n.as_str())));
     }
-    let twin = run_twin(session, opts.replicas.max(4), opts.jobs, opts.seed)?;
+    let twin = run_twin(
+        session,
+        opts.replicas.max(4),
+        opts.jobs,
+        opts.seed,
+        opts.twin_band_factor,
+    )?;
     let data = prepare(session, &ch, &twin);
     // Signatures.
     let mut sigs: Vec<Vec<Signature>> = Vec::with_capacity(lib.len());
@@ -368,18 +509,30 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         .collect();
     let structured = (cost - tc_mean).max(f64::MIN_POSITIVE);
     let z_gap = (cost - tc_mean) / tc_sd;
+    let (map, cell_maxima) = gap_map(session, &ch, &twin);
+    let max_cell_z = map
+        .iter()
+        .filter(|r| r.channel == "G2" && r.z.is_finite())
+        .map(|r| r.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let thresholds = gap_thresholds(&twin_costs, &cell_maxima, opts.false_gap_rate);
+    let is_structured = z_gap > thresholds.cost_z || max_cell_z > thresholds.cell_z;
     let make_result = |set: &[usize], st: &SetStats| -> EffectResult {
         let (_, _, params) = set_cols(set);
+        let excess = (cost - st.delta_in - mean_sd(&st.cost_after_twin).0).max(0.0);
         let estimates = params
             .into_iter()
             .enumerate()
             .map(|(i, (_, p))| {
                 let sd = st.theta_twin_sd[i].hypot(st.theta_jack_sd[i]);
+                let bias_bound = excess.sqrt() * st.theta_twin_sd[i];
+                let half = 1.645 * sd + bias_bound;
                 Estimate {
                     linear: st.theta[i],
                     value: st.theta[i],
                     sd,
-                    ci90: (st.theta[i] - 1.645 * sd, st.theta[i] + 1.645 * sd),
+                    bias_bound,
+                    ci90: (st.theta[i] - half, st.theta[i] + half),
                     param: p,
                 }
             })
@@ -469,19 +622,24 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
     let mut selected: Vec<usize> = Vec::new();
     let mut current: Option<SetStats> = None;
     let first = singles.iter().position(|s| s.2.accepted);
-    if let (true, Some(fi)) = (z_gap > opts.z_gap, first) {
+    if let (true, Some(fi)) = (is_structured, first) {
         selected.push(singles[fi].0);
         let (cols, prior, _) = set_cols(&selected);
         current = Some(stats(&normal(&data, &cols, &prior)));
         while selected.len() < opts.max_selected
-            && z_of(current.as_ref().expect("set")) > opts.z_gap
+            && z_of(current.as_ref().expect("set")) > thresholds.cost_z
         {
             let base = current.as_ref().expect("set");
             let mut best: Option<(usize, f64, SetStats)> = None;
-            for s in singles
-                .iter()
-                .filter(|s| s.2.accepted && !selected.contains(&s.0))
-            {
+            // An effect confounded with the selected set (principal-angle cosine
+            // above CONFOUND_COS) cannot be told apart from it in this session: it is
+            // not added (the confound report names the pair).
+            let sel_cols = set_cols(&selected).0;
+            for s in singles.iter().filter(|s| {
+                s.2.accepted
+                    && !selected.contains(&s.0)
+                    && principal_cos(&data, &sel_cols, &set_cols(&[s.0]).0) <= CONFOUND_COS
+            }) {
                 let mut set = selected.clone();
                 set.push(s.0);
                 let (cols, prior, _) = set_cols(&set);
@@ -533,16 +691,19 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             );
             res.refit = true;
         }
-        for (i, est) in res.estimates.iter_mut().enumerate() {
-            est.value = theta[i];
-            est.ci90 = (theta[i] - 1.645 * est.sd, theta[i] + 1.645 * est.sd);
-        }
         let cost_after = if needs_refit {
             pipeline_cost(session, &lib, &selected, &params, &data, &sigs, &theta)
         } else {
             cost - st.delta_in
         };
         let (ca_mean, ca_sd) = mean_sd(&st.cost_after_twin);
+        let excess = (cost_after - ca_mean).max(0.0);
+        for (i, est) in res.estimates.iter_mut().enumerate() {
+            est.value = theta[i];
+            est.bias_bound = excess.sqrt() * st.theta_twin_sd[i];
+            let half = 1.645 * est.sd + est.bias_bound;
+            est.ci90 = (theta[i] - half, theta[i] + half);
+        }
         z_after = (cost_after - ca_mean) / ca_sd;
         closed_fraction = st.dh / structured;
         // Bootstrap over units.
@@ -563,9 +724,12 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         shrinkage = shrink_rows(&data, &ch, &cols, st, &twin);
         final_result = Some(res);
     }
-    let verdict = if z_gap <= opts.z_gap {
+    let verdict = if !is_structured {
         Verdict::Null
-    } else if selected.is_empty() || z_after > opts.z_gap || closed_fraction < opts.min_closed {
+    } else if selected.is_empty()
+        || z_after > thresholds.cost_z
+        || closed_fraction < opts.min_closed
+    {
         Verdict::UnexplainedStructured
     } else {
         Verdict::Explained
@@ -604,7 +768,6 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         }
     }
     confounds.sort_by(|a, b| b.cosine.total_cmp(&a.cosine));
-    let map = gap_map(session, &ch, &twin);
     let mut lines = Vec::new();
     for (t, c) in session.trials.iter().zip(&ch) {
         for (pi, p) in c.phase_names.iter().enumerate() {
@@ -619,9 +782,61 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             }
         }
     }
+    // Residual series with the leading effect's fitted signature.
+    let (fit_set, fit_theta): (Vec<usize>, Vec<f64>) = match &final_result {
+        Some(r) => (
+            selected.clone(),
+            r.estimates.iter().map(|e| e.value).collect(),
+        ),
+        None => match singles.first() {
+            Some(s) => (vec![s.0], s.1.theta.iter().copied().collect()),
+            None => (vec![], vec![]),
+        },
+    };
+    let fit_cols = set_cols(&fit_set).0;
+    let series = session
+        .trials
+        .iter()
+        .zip(&ch)
+        .enumerate()
+        .map(|(ti, (t, c))| {
+            let (bw, bwh) = (c.body_weight_n, c.body_weight_n * c.height_m);
+            let scale = |j: usize| if j < 3 { 100.0 / bw } else { 100.0 / bwh };
+            let fitted = (0..c.n_frames())
+                .map(|k| {
+                    std::array::from_fn(|j| {
+                        scale(j)
+                            * fit_cols
+                                .iter()
+                                .zip(&fit_theta)
+                                .map(|((sig, pi, si), th)| sig[ti][*pi][k][j] * si * th)
+                                .sum::<f64>()
+                    })
+                })
+                .collect();
+            TrialSeries {
+                trial: t.name.clone(),
+                time_s: t.solved.time.clone(),
+                phase: c.phase.clone(),
+                phase_names: c.phase_names.clone(),
+                residual: c
+                    .residual
+                    .iter()
+                    .map(|r| std::array::from_fn(|j| r[j] * scale(j)))
+                    .collect(),
+                fitted,
+            }
+        })
+        .collect();
+    let fitted_effect = fit_set
+        .iter()
+        .map(|&e| lib[e].name())
+        .collect::<Vec<_>>()
+        .join(" + ");
     let text = verdict_text(
         verdict,
         final_result.as_ref(),
+        (max_cell_z, &thresholds),
         z_gap,
         z_after,
         closed_fraction,
@@ -638,6 +853,8 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         twin_cost_sd: tc_sd,
         z_gap,
         z_after,
+        max_cell_z,
+        thresholds,
         selected: selected.iter().map(|&e| lib[e].name()).collect(),
         closed_fraction,
         closed_ci90,
@@ -647,6 +864,8 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         shrinkage,
         map,
         lines_of_action: lines,
+        series,
+        fitted_effect,
         twin_seconds: twin.seconds,
         seconds: t0.elapsed().as_secs_f64(),
     })
@@ -816,8 +1035,11 @@ fn shrink_rows(
     out
 }
 
-fn gap_map(session: &GapSession, ch: &[TrialChannels], twin: &Twin) -> Vec<MapRow> {
+/// The gap map, and per replica the largest leave-one-replica-out z over the G2 cells
+/// (the null distribution of [`Diagnosis::max_cell_z`]).
+fn gap_map(session: &GapSession, ch: &[TrialChannels], twin: &Twin) -> (Vec<MapRow>, Vec<f64>) {
     let mut out = Vec::new();
+    let mut maxima = vec![f64::NEG_INFINITY; twin.replicas.len()];
     for (i, c) in ch.iter().enumerate() {
         let obs = cells(c);
         let reps: Vec<Vec<Cell>> = twin.replicas.iter().map(|r| cells(&r[i])).collect();
@@ -836,6 +1058,11 @@ fn gap_map(session: &GapSession, ch: &[TrialChannels], twin: &Twin) -> Vec<MapRo
                 })
                 .collect();
             let (m, s) = mean_sd(&vals);
+            if cell.channel == "G2" && vals.len() == maxima.len() {
+                for (mx, z) in maxima.iter_mut().zip(loo_z(&vals)) {
+                    *mx = mx.max(z);
+                }
+            }
             out.push(MapRow {
                 trial: session.trials[i].name.clone(),
                 channel: cell.channel,
@@ -850,12 +1077,15 @@ fn gap_map(session: &GapSession, ch: &[TrialChannels], twin: &Twin) -> Vec<MapRo
             });
         }
     }
-    out
+    maxima.retain(|x| x.is_finite());
+    (out, maxima)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn verdict_text(
     v: Verdict,
     r: Option<&EffectResult>,
+    (max_cell, th): (f64, &GapThresholds),
     z_gap: f64,
     z_after: f64,
     closed: f64,
@@ -901,7 +1131,8 @@ fn verdict_text(
     };
     match (v, r) {
         (Verdict::Null, _) => format!(
-            "Nothing beyond noise: the root residual is within the synthetic twin's noise floor (z = {z_gap:.1}) and no effect of the library shrinks the held-out gap beyond noise."
+            "Nothing beyond noise: the root residual is within the synthetic twin's noise floor (cost z = {z_gap:.1}, threshold {:.1}; largest cell z = {max_cell:.1}, threshold {:.1}).",
+            th.cost_z, th.cell_z
         ),
         (Verdict::Explained, Some(r)) => format!(
             "{}: {}. Modelling it removes {:.0} % ({:.0}–{:.0} %) of the held-out structured root-residual gap; what remains is within the noise floor (z = {z_after:.1}).",
@@ -912,7 +1143,7 @@ fn verdict_text(
             100.0 * ci.1
         ),
         (_, Some(r)) => format!(
-            "Unexplained, structured: the gap is beyond noise (z = {z_gap:.1}); the best candidate {} ({}) removes {:.0} % of it held-out but {:.1} SD of structure remain. Largest cells: {}.",
+            "Unexplained, structured: the gap is beyond noise (cost z = {z_gap:.1}, largest cell z = {max_cell:.1}); the best candidate {} ({}) removes {:.0} % of it held-out but {:.1} SD of structure remain. Largest cells: {}.",
             r.name,
             est(r),
             100.0 * closed,
@@ -920,7 +1151,7 @@ fn verdict_text(
             worst(3)
         ),
         _ => format!(
-            "Unexplained, structured: the gap is beyond noise (z = {z_gap:.1}) and no effect of the library shrinks it held-out. Largest cells: {}.",
+            "Unexplained, structured: the gap is beyond noise (cost z = {z_gap:.1}, largest cell z = {max_cell:.1}) and no effect of the library shrinks it held-out. Largest cells: {}.",
             worst(3)
         ),
     }

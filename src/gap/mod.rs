@@ -24,9 +24,13 @@
 //!   time-block) selection against the twin's null, and the verdict: `null`,
 //!   `explained` or `unexplained, structured`.
 //!
+//! * [`correct`] — accepted effects applied before `biodyn run` processes a session
+//!   (`--correct`, `[corrections]`), through the pipeline's `TrialCorrection` hook.
+//!
 //! No file is read or written here: `biodyn gap` (the CLI) owns the I/O.
 
 pub mod channels;
+pub mod correct;
 pub mod diagnose;
 pub mod effects;
 pub mod twin;

@@ -276,6 +276,47 @@ pub fn twin_base(s: &SolvedTrial, threshold_n: f64) -> TwinBase {
     }
 }
 
+/// The raw-band cut-off of the twin's base fit, as a multiple of the pipeline's
+/// cut-offs (docs/methods/gap.md §3: 2–5 bring the clean sessions' cost z to the
+/// twin's own spread; 10 over-fills the base with noise).
+pub const RAW_BAND_FACTOR: f64 = 3.0;
+
+/// Trial `t` solved again with the marker and force low-passes at `factor` × the
+/// pipeline's cut-offs (at most 0.4 × the frame rate): the "raw-band" fit the twin is
+/// re-synthesised from, which keeps the motion's and the loads' content above the
+/// pipeline's cut-off, so that twin and trial go through the pipeline's filter once.
+pub fn raw_band_fit(
+    session: &GapSession,
+    t: &super::GapTrial,
+    factor: f64,
+) -> Result<SolvedTrial, GapError> {
+    use crate::pipeline::config::CutoffSetting;
+    let s = &t.solved;
+    let fs = s.targets.rate_hz;
+    let mut cfg = session.context.pipeline.clone();
+    let band = |f: f64| {
+        if f > 0.0 {
+            CutoffSetting::Hz((factor * f).min(0.4 * fs))
+        } else {
+            CutoffSetting::Hz(0.0)
+        }
+    };
+    cfg.markers.cutoff_hz = band(s.marker_cutoff_hz);
+    cfg.forces.cutoff_hz = band(s.force_cutoff_hz);
+    let mut inp = session
+        .context
+        .inputs(&t.name, &format!("{} (twin raw-band fit)", t.file));
+    inp.pipeline = &cfg;
+    let t_first = s.time.first().copied().unwrap_or(0.0);
+    Ok(solve_prepared(
+        &inp,
+        s.raw_targets.clone(),
+        RawLoads::Series(s.raw_plates.clone()),
+        t_first,
+        Default::default(),
+    )?)
+}
+
 /// One noisy replica of a twin base.
 pub fn replica(
     base: &TwinBase,
@@ -315,21 +356,28 @@ pub struct Twin {
     pub seconds: f64,
 }
 
-/// Run `n_replicas` twin replicas of every trial with `jobs` threads.
+/// Run `n_replicas` twin replicas of every trial with `jobs` threads, re-synthesised
+/// from the raw-band fit at `band_factor` × the pipeline's cut-offs
+/// ([`raw_band_fit`]; 0: from the pipeline's own, already low-passed fit).
 pub fn run_twin(
     session: &GapSession,
     n_replicas: usize,
     jobs: usize,
     seed: u64,
+    band_factor: f64,
 ) -> Result<Twin, GapError> {
     let t0 = std::time::Instant::now();
     let noise = measure_noise(session);
     let thr = session.context.pipeline.forces.cop_threshold_n;
-    let bases: Vec<TwinBase> = session
-        .trials
-        .iter()
-        .map(|t| twin_base(&t.solved, thr))
-        .collect();
+    let mut bases: Vec<TwinBase> = Vec::with_capacity(session.trials.len());
+    for t in &session.trials {
+        bases.push(if band_factor > 0.0 {
+            let hi = raw_band_fit(session, t, band_factor)?;
+            twin_base(&hi, thr)
+        } else {
+            twin_base(&t.solved, thr)
+        });
+    }
     let nt = session.trials.len();
     let tasks = n_replicas * nt;
     let next = std::sync::atomic::AtomicUsize::new(0);

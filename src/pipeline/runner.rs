@@ -306,8 +306,34 @@ pub fn session_calibration(
     static_targets(plan)
 }
 
+/// Corrections applied to every trial's raw plate loads and model before it is
+/// processed (`biodyn run --correct`, `[corrections]`); implemented outside the
+/// pipeline (`gap::correct`).
+pub trait TrialCorrection: Sync {
+    /// Correct the raw plate series (marker rate `rate_hz`, +z-up lab, N and N·m
+    /// about the lab origin, before zeroing and filtering) and the model.
+    fn apply(
+        &self,
+        rate_hz: f64,
+        plates: &mut [super::contacts::PlateSeries],
+        model: &mut Model,
+    ) -> Result<(), String>;
+    /// What is applied, for `provenance.json`.
+    fn record(&self) -> serde_json::Value;
+}
+
 /// Process every trial and write the outputs.
 pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunReport, PipelineError> {
+    run_corrected(plan, opts, None)
+}
+
+/// [`run`] with `correction` applied to every trial (recorded in `provenance.json`
+/// under `corrections`).
+pub fn run_corrected(
+    plan: &Plan,
+    opts: &RunOptions,
+    correction: Option<&dyn TrialCorrection>,
+) -> Result<RunReport, PipelineError> {
     let t_start = Instant::now();
     check_out_dir(plan)?;
     std::fs::create_dir_all(&plan.out_dir).map_err(|e| PipelineError::Output {
@@ -352,7 +378,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunReport, PipelineError> {
                     );
                     bar.enable_steady_tick(std::time::Duration::from_millis(120));
                     bar.set_message("processing");
-                    let outcome = run_trial(plan, t, &static_cal);
+                    let outcome = run_trial(plan, t, &static_cal, correction);
                     bar.finish_with_message(match &outcome.result {
                         Ok(f) if f.is_empty() => "done".to_string(),
                         Ok(f) => format!("done, {} frames unsolved", f.len()),
@@ -379,13 +405,23 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunReport, PipelineError> {
         seconds: t_start.elapsed().as_secs_f64(),
         out_dir: plan.out_dir.clone(),
     };
-    write_provenance(plan, &report, &session_notes)?;
+    write_provenance(
+        plan,
+        &report,
+        &session_notes,
+        correction.map(|c| c.record()),
+    )?;
     Ok(report)
 }
 
 type StaticCal = Result<Option<(MarkerTargets, Model, Vec<String>)>, PipelineError>;
 
-fn run_trial(plan: &Plan, t: &PlannedTrial, static_cal: &StaticCal) -> TrialOutcome {
+fn run_trial(
+    plan: &Plan,
+    t: &PlannedTrial,
+    static_cal: &StaticCal,
+    correction: Option<&dyn TrialCorrection>,
+) -> TrialOutcome {
     let mut times = StageTimes::default();
     let file = t.file.display().to_string();
     let mut outcome = TrialOutcome {
@@ -456,7 +492,15 @@ fn run_trial(plan: &Plan, t: &PlannedTrial, static_cal: &StaticCal) -> TrialOutc
             plate_bodies: &plan.plate_bodies,
             height_m: plan.session.config.subject.height_m,
         };
-        process_trial(&inputs, &trial, loads, std::mem::take(&mut times))
+        let times = std::mem::take(&mut times);
+        match correction {
+            None => process_trial(&inputs, &trial, loads, times),
+            Some(c) => {
+                super::trial::process_corrected(&inputs, &trial, loads, times, &|fs, p, m| {
+                    c.apply(fs, p, m)
+                })
+            }
+        }
     })();
     match result {
         Ok(r) => {
@@ -585,6 +629,7 @@ fn write_provenance(
     plan: &Plan,
     report: &RunReport,
     session_notes: &[String],
+    corrections: Option<serde_json::Value>,
 ) -> Result<(), PipelineError> {
     let mut inputs = Vec::new();
     let mut files: Vec<&Path> = vec![plan.session.file.as_path()];
@@ -629,7 +674,7 @@ fn write_provenance(
             })
         })
         .collect();
-    let prov = serde_json::json!({
+    let mut prov = serde_json::json!({
         "schema": "biodyn.provenance/1",
         "biodyn_version": env!("CARGO_PKG_VERSION"),
         "output_format": super::OUTPUT_FORMAT,
@@ -648,6 +693,9 @@ fn write_provenance(
         "wall_seconds_total": report.seconds,
         "plan_sha256": sha256_hex(plan.to_json().to_string().as_bytes()),
     });
+    if let Some(c) = corrections {
+        prov["corrections"] = c;
+    }
     let path = plan.out_dir.join("provenance.json");
     crate::table::atomic_write(&path, |f| {
         use std::io::Write;

@@ -148,6 +148,30 @@ pub struct SessionConfig {
     /// Plate assignment.
     #[serde(default)]
     pub plate: Vec<PlateEntry>,
+    /// Corrections applied before processing (`[corrections]`: effect name → SI value
+    /// or values, e.g. `"time_offset:FP2" = 0.008`; applied by `biodyn run`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub corrections: BTreeMap<String, CorrectionValue>,
+}
+
+/// A `[corrections]` value: one number or a list (parameter order), SI.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CorrectionValue {
+    /// One parameter.
+    One(f64),
+    /// Several parameters.
+    Many(Vec<f64>),
+}
+
+impl CorrectionValue {
+    /// The values.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            CorrectionValue::One(x) => vec![*x],
+            CorrectionValue::Many(v) => v.clone(),
+        }
+    }
 }
 
 /// A session folder with its parsed configuration.

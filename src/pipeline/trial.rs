@@ -110,6 +110,39 @@ pub fn process_trial(
     Ok(tabulate(inp, solved))
 }
 
+/// A correction of the raw plate series (marker rate `f64` Hz) and the model.
+pub type PlateCorrection<'a> =
+    dyn Fn(f64, &mut [PlateSeries], &mut Model) -> Result<(), String> + 'a;
+
+/// [`process_trial`] with `correct` applied to the raw plate series (marker rate,
+/// +z-up lab, before zeroing and filtering) and to a copy of the model before the
+/// stages run (`biodyn run --correct`; the corrections are implemented outside the
+/// pipeline). An error of `correct` is reported at the contacts stage.
+pub fn process_corrected(
+    inp: &TrialInputs,
+    trial: &Trial,
+    loads: ExternalLoads,
+    times: StageTimes,
+    correct: &PlateCorrection<'_>,
+) -> Result<TrialResult, PipelineError> {
+    let targets = marker_targets(inp.model, trial, &inp.file, inp.rename, &inp.lab_to_zup)?;
+    let (fs, n) = (targets.rate_hz, targets.n_frames);
+    let t_first = trial.first_frame.saturating_sub(1) as f64 / fs;
+    let mut raw = match loads {
+        ExternalLoads::Plates => plates_from_trial(trial, &inp.lab_to_zup, &inp.file)?,
+        ExternalLoads::Grf(sets, t) => plates_from_grf(sets, t, n, t_first, fs, &inp.lab_to_zup),
+    };
+    let mut model = inp.model.clone();
+    correct(fs, &mut raw, &mut model)
+        .map_err(|m| PipelineError::trial(&inp.file, Stage::Contacts, m))?;
+    let corrected = TrialInputs {
+        model: &model,
+        ..inp.clone()
+    };
+    let s = solve_prepared(&corrected, targets, RawLoads::Series(raw), t_first, times)?;
+    Ok(tabulate(&corrected, s))
+}
+
 /// Where a trial's plate loads come from when [`solve_prepared`] reaches the contacts
 /// stage.
 #[derive(Debug, Clone)]

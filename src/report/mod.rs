@@ -10,6 +10,9 @@
 //!   [`page::escape`] only; no report's data.
 //! * [`sts`] — `biodyn report sts`: the sit-to-stand comparison of Raison et al.
 //!   2012 (phases, kinematic fit, COM, joint angles, joint efforts, stick figures).
+//! * [`gap`] — `gap/report.html` of `biodyn gap`: verdict, gap-map heat maps,
+//!   residual against time with the fitted signature, held-out before/after bars,
+//!   ranked effects and confounds.
 //! * [`arm`] — `biodyn report arm` / `biodyn arm …`: the IMU arm study of Vadiraj et
 //!   al. 2016 (study folder, runner, Table I, consistency, ranking, synthetic study).
 //!
@@ -18,5 +21,6 @@
 
 pub mod arm;
 pub mod figure;
+pub mod gap;
 pub mod page;
 pub mod sts;

@@ -228,8 +228,16 @@ fn quick() -> DiagnosisOptions {
 fn show(d: &Diagnosis) {
     eprintln!("verdict {:?}: {}", d.verdict, d.text);
     eprintln!(
-        "z_gap {:.2} z_after {:.2} cost {:.0} twin {:.0} ± {:.0}; noise {:?}",
-        d.z_gap, d.z_after, d.cost, d.twin_cost_mean, d.twin_cost_sd, d.noise
+        "z_gap {:.2} (thr {:.2}) max cell z {:.2} (thr {:.2}) z_after {:.2} cost {:.0} twin {:.0} ± {:.0}; noise {:?}",
+        d.z_gap,
+        d.thresholds.cost_z,
+        d.max_cell_z,
+        d.thresholds.cell_z,
+        d.z_after,
+        d.cost,
+        d.twin_cost_mean,
+        d.twin_cost_sd,
+        d.noise
     );
     for e in d.effects.iter().take(5) {
         eprintln!(
@@ -329,6 +337,15 @@ fn gap_finds_a_plate_time_offset() {
     assert_found(&s.run(&quick()), "time_offset:all", "dt", 10.0, 1.0);
 }
 
+/// All plates lag 5 ms: below the old hand-set gate (cost z ≤ 5 gave `null`), found
+/// by the twin-derived gap test.
+#[test]
+fn gap_finds_a_5ms_lag_of_all_plates() {
+    let mut s = synth(female(), 2);
+    s.lag_plate(None, 5);
+    assert_found(&s.run(&quick()), "time_offset:all", "dt", 5.0, 1.0);
+}
+
 #[test]
 fn gap_finds_a_cop_offset() {
     let mut s = synth(female(), 4);
@@ -359,9 +376,13 @@ fn gap_finds_a_plate_gain() {
 
 #[test]
 fn gap_finds_a_model_mass_error() {
-    let mut s = synth(male(), 5);
-    s.scale_model_mass(73.0 / 75.0);
-    assert_found(&s.run(&quick()), "mass_scale", "dm", -2.0, 0.5);
+    // The model 2.7 % light (2 kg of the male's 75 kg, 1.65 kg of the female's 62 kg).
+    for (sub, seed) in [(male(), 1), (female(), 2)] {
+        let mut s = synth(sub, seed);
+        let truth = (73.0 / 75.0 - 1.0) * s.context.model.total_mass();
+        s.scale_model_mass(73.0 / 75.0);
+        assert_found(&s.run(&quick()), "mass_scale", "dm", truth, 0.5);
+    }
 }
 
 #[test]

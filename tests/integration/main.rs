@@ -7,6 +7,7 @@ mod analytic;
 mod architecture;
 mod consistency;
 mod gap;
+mod gap_report;
 mod golden_mujoco;
 mod golden_pinocchio;
 mod ik;

@@ -14,6 +14,7 @@
 //!   axis, fixed or data ranges, equal scales) and [`panel::panels`], a figure of
 //!   panels on a grid; [`panel::tick`] formats tick labels.
 //! * [`bars`] — grouped bars with error bars ([`bars::BarChart`], [`bars::bars`]).
+//! * [`heatmap`] — cell grids coloured on a diverging scale ([`heatmap::HeatMap`]).
 //! * [`stick`] — sagittal stick figures ([`stick::StickFrame`], [`stick::sticks`]).
 //! * [`animation`] — the animated stick figure and its player script.
 //!
@@ -21,6 +22,7 @@
 
 pub mod animation;
 pub mod bars;
+pub mod heatmap;
 pub mod legend;
 pub mod palette;
 pub mod panel;
