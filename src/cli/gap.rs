@@ -103,6 +103,8 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
         "replicas": d.replicas,
         "lines_of_action": d.lines_of_action,
         "pairs": d.pairs,
+        "refit_evaluations": d.refit_evaluations,
+        "refit_seconds": d.refit_seconds,
         "twin_seconds": d.twin_seconds,
         "seconds": d.seconds,
     });

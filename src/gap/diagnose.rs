@@ -15,12 +15,12 @@
 use super::channels::{
     Cell, TrialChannels, WRENCH, cells, line_of_action, root_positions, trial_channels,
 };
-use super::effects::{Effect, Param, SigInput, Signature, library};
+use super::effects::{Param, SigInput, Signature, library};
+use super::refit::{RefitInput, RefitSolver, pipeline_cost, refit};
 use super::twin::{NoiseModel, Twin, run_twin};
-use super::wls::{Column, Data, SetStats, clean, mean_sd, normal, prepare, principal_cos, stats};
+use super::wls::{Column, Data, SetStats, mean_sd, normal, prepare, principal_cos, stats};
 pub use super::wls::{TIME_BLOCKS, WEIGHT_HALF_WINDOW_S};
 use super::{GapError, GapSession};
-use crate::pipeline::trial::redo_dynamics;
 use crate::synth::rng::Rng;
 
 /// Principal-angle cosine above which two effects are reported as confounded.
@@ -55,6 +55,8 @@ pub struct DiagnosisOptions {
     /// Cut-off of the twin's raw-band base fit as a multiple of the pipeline's
     /// ([`super::twin::RAW_BAND_FACTOR`]; 0 = the pipeline's own fit).
     pub twin_band_factor: f64,
+    /// 1-D solver of the coordinate-wise nonlinear refit.
+    pub refit_solver: RefitSolver,
     /// Single effects paired in the pair screen.
     pub top_pairs: usize,
     /// Most effects selected together.
@@ -71,6 +73,7 @@ impl Default for DiagnosisOptions {
             z_accept: 3.0,
             false_gap_rate: 0.01,
             twin_band_factor: super::twin::RAW_BAND_FACTOR,
+            refit_solver: RefitSolver::Brent,
             min_closed: 0.5,
             top_pairs: 6,
             max_selected: 3,
@@ -295,6 +298,10 @@ pub struct Diagnosis {
     pub series: Vec<TrialSeries>,
     /// See [`Diagnosis::series`].
     pub fitted_effect: String,
+    /// Pipeline re-runs (cost evaluations) and wall time of the nonlinear refit.
+    pub refit_evaluations: usize,
+    /// See [`Diagnosis::refit_evaluations`].
+    pub refit_seconds: f64,
     /// Wall time of the twin and of the whole diagnosis (s).
     pub twin_seconds: f64,
     /// See [`Diagnosis::twin_seconds`].
@@ -672,6 +679,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
     let mut closed_fraction = 0.0;
     let mut closed_ci90 = (0.0, 0.0);
     let mut shrinkage = Vec::new();
+    let (mut refit_evaluations, mut refit_seconds) = (0usize, 0.0);
     if let Some(st) = &current {
         let mut res = make_result(&selected, st);
         let (cols, _, params) = set_cols(&selected);
@@ -679,20 +687,37 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         let mut theta: Vec<f64> = st.theta.iter().copied().collect();
         let needs_refit = selected.iter().any(|&e| !lib[e].exact());
         if needs_refit {
-            theta = refit(
-                session,
-                &lib,
-                &selected,
-                &params,
-                &data,
-                &sigs,
+            let t_refit = std::time::Instant::now();
+            let (th, evals) = refit(
+                &RefitInput {
+                    session,
+                    lib: &lib,
+                    selected: &selected,
+                    params: &params,
+                    d: &data,
+                    sigs: &sigs,
+                },
                 theta,
                 &res.estimates,
+                opts.refit_solver,
             );
+            theta = th;
+            refit_evaluations = evals;
+            refit_seconds = t_refit.elapsed().as_secs_f64();
             res.refit = true;
         }
         let cost_after = if needs_refit {
-            pipeline_cost(session, &lib, &selected, &params, &data, &sigs, &theta)
+            pipeline_cost(
+                &RefitInput {
+                    session,
+                    lib: &lib,
+                    selected: &selected,
+                    params: &params,
+                    d: &data,
+                    sigs: &sigs,
+                },
+                &theta,
+            )
         } else {
             cost - st.delta_in
         };
@@ -721,7 +746,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             .collect();
         fr.sort_by(f64::total_cmp);
         closed_ci90 = (fr[100], fr[1899]);
-        shrinkage = shrink_rows(&data, &ch, &cols, st, &twin);
+        shrinkage = shrink_rows(&data, &ch, &cols, st);
         final_result = Some(res);
     }
     let verdict = if !is_structured {
@@ -866,132 +891,14 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         lines_of_action: lines,
         series,
         fitted_effect,
+        refit_evaluations,
+        refit_seconds,
         twin_seconds: twin.seconds,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
-/// Weighted G2 cost of the session with the selected effects applied through the
-/// pipeline (effects that cannot be applied are subtracted linearly).
-#[allow(clippy::too_many_arguments)]
-fn pipeline_cost(
-    session: &GapSession,
-    lib: &[Box<dyn Effect>],
-    selected: &[usize],
-    params: &[(usize, Param)],
-    d: &Data,
-    sigs: &[Vec<Signature>],
-    theta: &[f64],
-) -> f64 {
-    let mut total = 0.0;
-    for (ti, t) in session.trials.iter().enumerate() {
-        let s = &t.solved;
-        let mut raw = s.raw_plates.clone();
-        let mut model = s.model.clone();
-        let mut linear: Vec<(usize, usize, f64)> = Vec::new();
-        let mut off = 0;
-        for &e in selected {
-            let np = lib[e].params().len();
-            let th: Vec<f64> = (0..np)
-                .map(|i| theta[off + i] * params[off + i].1.to_si)
-                .collect();
-            if !lib[e].apply(&th, s.targets.rate_hz, &mut raw, &mut model) {
-                for i in 0..np {
-                    linear.push((e, i, th[i]));
-                }
-            }
-            off += np;
-        }
-        let inp = session.context.inputs(&t.name, &t.file);
-        let r = match redo_dynamics(&inp, s, raw, Some(&model)) {
-            Ok((_, dd)) => dd.residual,
-            Err(_) => return f64::INFINITY,
-        };
-        for (ui, (uti, range, _)) in d.units.iter().enumerate() {
-            let _ = ui;
-            if *uti != ti {
-                continue;
-            }
-            for k in range.clone() {
-                let mut x = clean(&[r[k].0.x, r[k].0.y, r[k].0.z, r[k].1.x, r[k].1.y, r[k].1.z]);
-                for &(e, i, th) in &linear {
-                    for c in 0..6 {
-                        x[c] -= sigs[e][ti][i][k][c] * th;
-                    }
-                }
-                for c in 0..6 {
-                    total += d.w[ti][k][c] * x[c] * x[c];
-                }
-            }
-        }
-    }
-    total
-}
-
-/// Coordinate-wise golden-section refit of the selected effects through the pipeline,
-/// each parameter in its linear estimate ± 4 SD (at least ± half its prior SD), inside
-/// its bounds; two sweeps.
-#[allow(clippy::too_many_arguments)]
-fn refit(
-    session: &GapSession,
-    lib: &[Box<dyn Effect>],
-    selected: &[usize],
-    params: &[(usize, Param)],
-    d: &Data,
-    sigs: &[Vec<Signature>],
-    mut theta: Vec<f64>,
-    est: &[Estimate],
-) -> Vec<f64> {
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..2 {
-        for i in 0..theta.len() {
-            if lib[params[i].0].exact() {
-                continue;
-            }
-            let p = &params[i].1;
-            let half = (4.0 * est[i].sd).max(0.5 * p.prior_sd);
-            let (mut a, mut b) = (
-                (theta[i] - half).max(p.bounds.0),
-                (theta[i] + half).min(p.bounds.1),
-            );
-            let f = |x: f64| {
-                let mut th = theta.clone();
-                th[i] = x;
-                pipeline_cost(session, lib, selected, params, d, sigs, &th)
-            };
-            let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
-            let (mut f1, mut f2) = (f(x1), f(x2));
-            for _ in 0..30 {
-                if f1 < f2 {
-                    b = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = b - g * (b - a);
-                    f1 = f(x1);
-                } else {
-                    a = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = a + g * (b - a);
-                    f2 = f(x2);
-                }
-                if (b - a).abs() < 1e-3 * p.prior_sd {
-                    break;
-                }
-            }
-            theta[i] = 0.5 * (a + b);
-        }
-    }
-    theta
-}
-
-fn shrink_rows(
-    d: &Data,
-    ch: &[TrialChannels],
-    cols: &[Column],
-    st: &SetStats,
-    twin: &Twin,
-) -> Vec<Shrinkage> {
+fn shrink_rows(d: &Data, ch: &[TrialChannels], cols: &[Column], st: &SetStats) -> Vec<Shrinkage> {
     let mut out = Vec::new();
     for (u, (ti, range, name)) in d.units.iter().enumerate() {
         let th = &st.theta_loo[u];
@@ -1016,7 +923,6 @@ fn shrink_rows(
                     / d.rt.len().max(1) as f64;
                 n += 1;
             }
-            let _ = twin;
             if n == 0 {
                 continue;
             }

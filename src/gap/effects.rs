@@ -26,6 +26,7 @@ use nalgebra::{Rotation3, Vector3};
 
 use super::GapContext;
 use super::channels::TrialChannels;
+use super::twin::plate_centre;
 use crate::model::Model;
 use crate::pipeline::contacts::PlateSeries;
 use crate::pipeline::trial::{SolvedTrial, redo_dynamics};
@@ -348,13 +349,6 @@ impl Effect for Gain {
             pl.moment_origin[k] *= s;
         }
         true
-    }
-}
-
-fn plate_centre(p: &PlateSeries) -> Vector3<f64> {
-    match p.corners {
-        Some(c) => (c[0] + c[1] + c[2] + c[3]) / 4.0,
-        None => Vector3::new(0.0, 0.0, p.surface_z),
     }
 }
 

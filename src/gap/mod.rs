@@ -33,6 +33,7 @@ pub mod channels;
 pub mod correct;
 pub mod diagnose;
 pub mod effects;
+mod refit;
 pub mod twin;
 mod wls;
 
@@ -49,6 +50,7 @@ use crate::pipeline::trial::{ExternalLoads, SolvedTrial, TrialInputs, solve_tria
 use crate::pipeline::{PipelineError, TrialId};
 
 pub use diagnose::{Diagnosis, DiagnosisOptions, Verdict, diagnose};
+pub use refit::RefitSolver;
 
 /// Errors of the gap diagnosis.
 #[derive(Debug, thiserror::Error)]

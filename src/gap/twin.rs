@@ -7,7 +7,9 @@
 //!    of the noise inside the pass band is counted too. Plate noise σ_F, σ_M (per
 //!    component, at the marker rate, moment about the plate centre) from the frames
 //!    whose raw vertical force is below the unloaded threshold, at least
-//!    [`QUIET_MARGIN_S`] from any loaded frame (an unloaded plate measures noise only); if fewer than [`MIN_QUIET_FRAMES`] exist, from second
+//!    [`QUIET_MARGIN_S`] from any loaded frame (an unloaded plate measures noise only;
+//!    a plate reading exactly constant there was zeroed by the acquisition software and
+//!    is skipped); if fewer than [`MIN_QUIET_FRAMES`] exist, from second
 //!    differences, `σ² = E[(Δ²x)²] / 6`.
 //! 2. **Re-synthesis.** Markers at the fitted model's marker frames on the IK motion;
 //!    plate loads = the filtered loads the dynamics used plus the root residual shared
@@ -73,7 +75,7 @@ pub fn noise_bandwidth(cutoff_hz: f64, rate_hz: f64) -> f64 {
 }
 
 /// Centre of a plate (m): its corners' mean, else 0 at the surface height.
-fn plate_centre(p: &PlateSeries) -> Vector3<f64> {
+pub(super) fn plate_centre(p: &PlateSeries) -> Vector3<f64> {
     match p.corners {
         Some(c) => (c[0] + c[1] + c[2] + c[3]) / 4.0,
         None => Vector3::new(0.0, 0.0, p.surface_z),
@@ -157,10 +159,18 @@ pub fn measure_noise(session: &GapSession) -> NoiseModel {
                 quiet.iter().map(|&k| raw.force[k]).sum::<Vector3<f64>>() / quiet.len() as f64;
             let mean_m: Vector3<f64> =
                 quiet.iter().map(|&k| mc(k)).sum::<Vector3<f64>>() / quiet.len() as f64;
+            let (mut pf2, mut pm2) = (0.0, 0.0);
             for &k in &quiet {
-                f2 += (raw.force[k] - mean_f).norm_squared();
-                m2 += (mc(k) - mean_m).norm_squared();
+                pf2 += (raw.force[k] - mean_f).norm_squared();
+                pm2 += (mc(k) - mean_m).norm_squared();
             }
+            // A plate that reads exactly the same on every quiet frame was zeroed by
+            // the acquisition software (Vicon Nexus does this); it measures no noise.
+            if pf2 == 0.0 {
+                continue;
+            }
+            f2 += pf2;
+            m2 += pm2;
             nq += quiet.len();
         }
     }
@@ -175,15 +185,22 @@ pub fn measure_noise(session: &GapSession) -> NoiseModel {
         for t in &session.trials {
             for raw in &t.solved.raw_plates {
                 let c0 = plate_centre(raw);
+                let (mut pf2, mut pm2, mut pn) = (0.0, 0.0, 0usize);
                 for k in 1..raw.len().saturating_sub(1) {
                     let d2f = raw.force[k + 1] - 2.0 * raw.force[k] + raw.force[k - 1];
                     let mc = |j: usize| raw.moment_origin[j] - c0.cross(&raw.force[j]);
                     let d2m = mc(k + 1) - 2.0 * mc(k) + mc(k - 1);
                     if d2f.iter().chain(d2m.iter()).all(|x| x.is_finite()) {
-                        f2 += d2f.norm_squared();
-                        m2 += d2m.norm_squared();
-                        n2 += 1;
+                        pf2 += d2f.norm_squared();
+                        pm2 += d2m.norm_squared();
+                        pn += 1;
                     }
+                }
+                // A plate zeroed by the acquisition software has no noise to measure.
+                if pf2 > 0.0 {
+                    f2 += pf2;
+                    m2 += pm2;
+                    n2 += pn;
                 }
             }
         }

@@ -371,7 +371,31 @@ fn gap_finds_a_cop_offset() {
 fn gap_finds_a_plate_gain() {
     let mut s = synth(male(), 3);
     s.gain(1, 0.03);
-    assert_found(&s.run(&quick()), "gain:FP2", "g", 3.0, 0.5);
+    let brent = s.run(&quick());
+    assert_found(&brent, "gain:FP2", "g", 3.0, 0.5);
+    // The refit by argmin's Brent method needs no more pipeline runs than the golden
+    // section and lands on the same minimum.
+    let golden = s.run(&DiagnosisOptions {
+        refit_solver: biodyn::gap::RefitSolver::Golden,
+        ..quick()
+    });
+    let g = |d: &Diagnosis| top(d, "g").1;
+    eprintln!(
+        "refit: Brent {} evaluations {:.2} s, g = {:.4} %; golden {} evaluations {:.2} s, g = {:.4} %",
+        brent.refit_evaluations,
+        brent.refit_seconds,
+        g(&brent),
+        golden.refit_evaluations,
+        golden.refit_seconds,
+        g(&golden)
+    );
+    assert!(brent.refit_evaluations > 0 && brent.refit_evaluations <= golden.refit_evaluations);
+    assert!(
+        (g(&brent) - g(&golden)).abs() < 0.01,
+        "{} vs {}",
+        g(&brent),
+        g(&golden)
+    );
 }
 
 #[test]
