@@ -698,7 +698,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
                     sigs: &sigs,
                 },
                 theta,
-                &res.estimates,
+                &res.estimates.iter().map(|e| e.sd).collect::<Vec<_>>(),
                 opts.refit_solver,
             );
             theta = th;

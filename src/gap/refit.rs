@@ -11,7 +11,6 @@ use argmin::core::{CostFunction, Error, Executor, State};
 use argmin::solver::brent::BrentOpt;
 
 use super::GapSession;
-use super::diagnose::Estimate;
 use super::effects::{Effect, Param, Signature};
 use super::wls::{Data, clean};
 use crate::pipeline::trial::redo_dynamics;
@@ -138,12 +137,12 @@ fn minimise(f: &impl Fn(f64) -> f64, a: f64, b: f64, tol: f64, solver: RefitSolv
 }
 
 /// Coordinate-wise refit of the selected effects' first-order parameters through the
-/// pipeline; returns the parameters (display units) and the number of pipeline cost
+/// pipeline, each searched in ± max(4 `sd`, ½ prior SD) of its linear estimate; returns the parameters (display units) and the number of pipeline cost
 /// evaluations.
 pub(super) fn refit(
     r: &RefitInput,
     mut theta: Vec<f64>,
-    est: &[Estimate],
+    sd: &[f64],
     solver: RefitSolver,
 ) -> (Vec<f64>, usize) {
     let evals = Cell::new(0usize);
@@ -153,7 +152,7 @@ pub(super) fn refit(
                 continue;
             }
             let p = &r.params[i].1;
-            let half = (4.0 * est[i].sd).max(0.5 * p.prior_sd);
+            let half = (4.0 * sd[i]).max(0.5 * p.prior_sd);
             let (a, b) = (
                 (theta[i] - half).max(p.bounds.0),
                 (theta[i] + half).min(p.bounds.1),
