@@ -733,19 +733,26 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         closed_fraction = st.dh / structured;
         // Bootstrap over units.
         let mut rng = Rng::new(opts.seed ^ 0xB007);
+        // A draw whose resampled units hold no cost above the twin's has no defined
+        // fraction and is left out.
         let mut fr: Vec<f64> = (0..2000)
-            .map(|_| {
+            .filter_map(|_| {
                 let (mut g, mut s) = (0.0, 0.0);
                 for _ in 0..nu {
                     let u = ((rng.uniform() * nu as f64) as usize).min(nu - 1);
                     g += st.dh_units[u];
                     s += empty.c[u] - unit_twin_mean[u];
                 }
-                g / s.max(f64::MIN_POSITIVE)
+                (s > 0.0).then_some(g / s)
             })
             .collect();
         fr.sort_by(f64::total_cmp);
-        closed_ci90 = (fr[100], fr[1899]);
+        if !fr.is_empty() {
+            let q = |p: f64| fr[((p * fr.len() as f64) as usize).min(fr.len() - 1)];
+            closed_ci90 = (q(0.05), q(0.95));
+        } else {
+            closed_ci90 = (f64::NAN, f64::NAN);
+        }
         shrinkage = shrink_rows(&data, &ch, &cols, st);
         final_result = Some(res);
     }
