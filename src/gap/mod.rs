@@ -24,11 +24,16 @@
 //!   time-block) selection against the twin's null, and the verdict: `null`,
 //!   `explained` or `unexplained, structured`.
 //!
+//! * [`correct`] — accepted effects applied before `biodyn run` processes a session
+//!   (`--correct`, `[corrections]`), through the pipeline's `TrialCorrection` hook.
+//!
 //! No file is read or written here: `biodyn gap` (the CLI) owns the I/O.
 
 pub mod channels;
+pub mod correct;
 pub mod diagnose;
 pub mod effects;
+mod refit;
 pub mod twin;
 mod wls;
 
@@ -45,6 +50,7 @@ use crate::pipeline::trial::{ExternalLoads, SolvedTrial, TrialInputs, solve_tria
 use crate::pipeline::{PipelineError, TrialId};
 
 pub use diagnose::{Diagnosis, DiagnosisOptions, Verdict, diagnose};
+pub use refit::RefitSolver;
 
 /// Errors of the gap diagnosis.
 #[derive(Debug, thiserror::Error)]

@@ -267,8 +267,16 @@ fn quick() -> DiagnosisOptions {
 fn show(d: &Diagnosis) {
     eprintln!("verdict {:?}: {}", d.verdict, d.text);
     eprintln!(
-        "z_gap {:.2} z_after {:.2} cost {:.0} twin {:.0} ± {:.0}; noise {:?}",
-        d.z_gap, d.z_after, d.cost, d.twin_cost_mean, d.twin_cost_sd, d.noise
+        "z_gap {:.2} (thr {:.2}) max cell z {:.2} (thr {:.2}) z_after {:.2} cost {:.0} twin {:.0} ± {:.0}; noise {:?}",
+        d.z_gap,
+        d.thresholds.cost_z,
+        d.max_cell_z,
+        d.thresholds.cell_z,
+        d.z_after,
+        d.cost,
+        d.twin_cost_mean,
+        d.twin_cost_sd,
+        d.noise
     );
     for e in d.effects.iter().take(5) {
         eprintln!(
@@ -368,6 +376,15 @@ fn gap_finds_a_plate_time_offset() {
     assert_found(&s.run(&quick()), "time_offset:all", "dt", 10.0, 1.0);
 }
 
+/// All plates lag 5 ms: below the old hand-set gate (cost z ≤ 5 gave `null`), found
+/// by the twin-derived gap test.
+#[test]
+fn gap_finds_a_5ms_lag_of_all_plates() {
+    let mut s = synth(female(), 2);
+    s.lag_plate(None, 5);
+    assert_found(&s.run(&quick()), "time_offset:all", "dt", 5.0, 1.0);
+}
+
 #[test]
 fn gap_finds_a_cop_offset() {
     let mut s = synth(female(), 4);
@@ -393,14 +410,42 @@ fn gap_finds_a_cop_offset() {
 fn gap_finds_a_plate_gain() {
     let mut s = synth(male(), 3);
     s.gain(1, 0.03);
-    assert_found(&s.run(&quick()), "gain:FP2", "g", 3.0, 0.5);
+    let brent = s.run(&quick());
+    assert_found(&brent, "gain:FP2", "g", 3.0, 0.5);
+    // The refit by argmin's Brent method needs no more pipeline runs than the golden
+    // section and lands on the same minimum.
+    let golden = s.run(&DiagnosisOptions {
+        refit_solver: biodyn::gap::RefitSolver::Golden,
+        ..quick()
+    });
+    let g = |d: &Diagnosis| top(d, "g").1;
+    eprintln!(
+        "refit: Brent {} evaluations {:.2} s, g = {:.4} %; golden {} evaluations {:.2} s, g = {:.4} %",
+        brent.refit_evaluations,
+        brent.refit_seconds,
+        g(&brent),
+        golden.refit_evaluations,
+        golden.refit_seconds,
+        g(&golden)
+    );
+    assert!(brent.refit_evaluations > 0 && brent.refit_evaluations <= golden.refit_evaluations);
+    assert!(
+        (g(&brent) - g(&golden)).abs() < 0.01,
+        "{} vs {}",
+        g(&brent),
+        g(&golden)
+    );
 }
 
 #[test]
 fn gap_finds_a_model_mass_error() {
-    let mut s = synth(male(), 5);
-    s.scale_model_mass(73.0 / 75.0);
-    assert_found(&s.run(&quick()), "mass_scale", "dm", -2.0, 0.5);
+    // The model 2.7 % light (2 kg of the male's 75 kg, 1.65 kg of the female's 62 kg).
+    for (sub, seed) in [(male(), 1), (female(), 2)] {
+        let mut s = synth(sub, seed);
+        let truth = (73.0 / 75.0 - 1.0) * s.context.model.total_mass();
+        s.scale_model_mass(73.0 / 75.0);
+        assert_found(&s.run(&quick()), "mass_scale", "dm", truth, 0.5);
+    }
 }
 
 #[test]

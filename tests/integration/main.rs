@@ -8,6 +8,7 @@ mod architecture;
 mod cgm;
 mod consistency;
 mod gap;
+mod gap_report;
 mod golden_mujoco;
 mod golden_pinocchio;
 mod ik;
