@@ -87,6 +87,12 @@ pub struct Trajectory {
     pub contact_point: Vec<Vec<Vector3<f64>>>,
     /// Base acceleration per sample, base frame (m/s²).
     pub base_accel: Vec<Vector3<f64>>,
+    /// Generalised forces of the joint elements and actuators per sample (nv; N, N·m).
+    pub tau_joint: Vec<DVector<f64>>,
+    /// The actuators' share of `tau_joint` per sample (nv; N·m).
+    pub tau_act: Vec<DVector<f64>>,
+    /// Controller state per sample (the lagged torques of eq. 15, N·m; empty without).
+    pub ctrl: Vec<Vec<f64>>,
     pub events: Vec<Event>,
     pub stats: Stats,
 }
@@ -170,11 +176,15 @@ struct Stepper {
     v1: DVector<f64>,
     d1: DVector<f64>,
     a_cur: DVector<f64>,
+    kz: Vec<Vec<f64>>,
+    z: Vec<f64>,
+    z1: Vec<f64>,
+    zdot_cur: Vec<f64>,
     evaluations: usize,
 }
 
 impl Stepper {
-    fn new(nq: usize, nv: usize) -> Self {
+    fn new(nq: usize, nv: usize, nz: usize) -> Self {
         Stepper {
             kd: vec![DVector::zeros(nv); 7],
             kv: vec![DVector::zeros(nv); 7],
@@ -185,6 +195,10 @@ impl Stepper {
             v1: DVector::zeros(nv),
             d1: DVector::zeros(nv),
             a_cur: DVector::zeros(nv),
+            kz: vec![vec![0.0; nz]; 7],
+            z: vec![0.0; nz],
+            z1: vec![0.0; nz],
+            zdot_cur: vec![0.0; nz],
             evaluations: 0,
         }
     }
@@ -207,30 +221,41 @@ impl Stepper {
     ) -> Result<f64, SimError> {
         let model = sim.model();
         let s = tab.c.len();
+        let nz = self.z.len();
         self.kd[0].copy_from(v);
         self.kv[0].copy_from(&self.a_cur);
+        self.kz[0].copy_from_slice(&self.zdot_cur);
         for i in 1..s {
             self.delta.fill(0.0);
             self.vs.copy_from(v);
+            sd.ctrl_state.copy_from_slice(&self.z);
             for (j, &aij) in tab.a[i].iter().enumerate() {
                 if aij != 0.0 {
                     self.delta.axpy(h * aij, &self.kd[j], 1.0);
                     self.vs.axpy(h * aij, &self.kv[j], 1.0);
+                    for r in 0..nz {
+                        sd.ctrl_state[r] += h * aij * self.kz[j][r];
+                    }
                 }
             }
             model.integrate_into(q, &self.delta, 1.0, &mut self.qs);
             sim.eval(sd, t + tab.c[i] * h, &self.qs, &self.vs, None)?;
             self.evaluations += 1;
             self.kv[i].copy_from(&sd.data.ddq);
+            self.kz[i].copy_from_slice(&sd.ctrl_rate);
             let (d, vs, kd) = (&self.delta, &self.vs, &mut self.kd[i]);
             chart_rate(model, d.as_slice(), vs.as_slice(), kd.as_mut_slice());
         }
         self.d1.fill(0.0);
         self.v1.copy_from(v);
+        self.z1.copy_from_slice(&self.z);
         for (j, &bj) in tab.b.iter().enumerate() {
             if bj != 0.0 {
                 self.d1.axpy(h * bj, &self.kd[j], 1.0);
                 self.v1.axpy(h * bj, &self.kv[j], 1.0);
+                for r in 0..nz {
+                    self.z1[r] += h * bj * self.kz[j][r];
+                }
             }
         }
         model.integrate_into(q, &self.d1, 1.0, &mut self.q1);
@@ -250,7 +275,17 @@ impl Stepper {
             let sc_v = atol + rtol * v[i].abs().max(self.v1[i].abs());
             sum += (h * ed / sc_d).powi(2) + (h * ev / sc_v).powi(2);
         }
-        Ok((sum / (2 * nv).max(1) as f64).sqrt())
+        for r in 0..nz {
+            let ez: f64 = tab
+                .e
+                .iter()
+                .enumerate()
+                .map(|(j, &ej)| ej * self.kz[j][r])
+                .sum();
+            let sc = atol + rtol * self.z[r].abs().max(self.z1[r].abs());
+            sum += (h * ez / sc).powi(2);
+        }
+        Ok((sum / (2 * nv + nz).max(1) as f64).sqrt())
     }
 }
 
@@ -280,6 +315,9 @@ fn record(
     tr.contact.push(sd.contact.clone());
     tr.contact_point.push(sd.contact_point.clone());
     tr.base_accel.push(sim.base().accel(t));
+    tr.tau_joint.push(sd.tau.clone());
+    tr.tau_act.push(sd.tau_act.clone());
+    tr.ctrl.push(sd.ctrl_state.clone());
 }
 
 fn bad(message: &str) -> SimError {
@@ -343,19 +381,25 @@ pub fn simulate(
         contact: Vec::with_capacity(n_out + 1),
         contact_point: Vec::with_capacity(n_out + 1),
         base_accel: Vec::with_capacity(n_out + 1),
+        tau_joint: Vec::with_capacity(n_out + 1),
+        tau_act: Vec::with_capacity(n_out + 1),
+        ctrl: Vec::with_capacity(n_out + 1),
         events: Vec::new(),
         stats: Stats {
             h_min: f64::INFINITY,
             ..Stats::default()
         },
     };
-    let mut st = Stepper::new(model.nq(), model.nv());
+    let mut st = Stepper::new(model.nq(), model.nv(), sim.n_ctrl_state());
     let mut q = q0.clone();
     let mut v = v0.clone();
     let mut t = 0.0;
+    sim.initial_ctrl_state(sd, &q, &v);
+    st.z.copy_from_slice(&sd.ctrl_state);
     sim.eval(sd, t, &q, &v, None)?;
     st.evaluations += 1;
     st.a_cur.copy_from(&sd.data.ddq);
+    st.zdot_cur.copy_from_slice(&sd.ctrl_rate);
     record(&mut tr, sim, sd, t, &q, &v);
     progress(t);
     let (mut g_prev, mut g_new) = (Vec::new(), Vec::new());
@@ -404,8 +448,10 @@ pub fn simulate(
         t = if landed { t_next } else { t + h_try };
         std::mem::swap(&mut q, &mut st.q1);
         std::mem::swap(&mut v, &mut st.v1);
+        std::mem::swap(&mut st.z, &mut st.z1);
         model.normalize(&mut q);
         if !tab.fsal {
+            sd.ctrl_state.copy_from_slice(&st.z);
             sim.eval(sd, t, &q, &v, None)?;
             st.evaluations += 1;
         } else if let Some(body) = non_finite_body(model, &q, &v) {
@@ -416,6 +462,7 @@ pub fn simulate(
             });
         }
         st.a_cur.copy_from(&sd.data.ddq);
+        st.zdot_cur.copy_from_slice(&sd.ctrl_rate);
         tr.stats.steps += 1;
         tr.stats.h_min = tr.stats.h_min.min(h_try);
         tr.stats.h_max = tr.stats.h_max.max(h_try);

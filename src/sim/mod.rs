@@ -6,6 +6,8 @@
 //!   a neutral angle, one-way joint stops, nonlinear passive resistance), contact points
 //!   ([`Contact`]: seat `N = k·yᵉ + c·ẏ` with a tangential spring–damper, or floor
 //!   contact with regularised Coulomb friction) and a moving base ([`BaseMotion`]).
+//! * [`control`] — controllers: seed 000's intention forces (eq. 13) through the
+//!   inverse model (Jacobian transpose) with the torque lag of eq. 15, and a joint PD.
 //! * [`base`] — prescribed base accelerations: constant, step, jerk-limited ramp, sine,
 //!   swept sine, sampled column, triangular jolts superimposed.
 //! * [`forces`] — the force laws, each a pure function of the kinematics.
@@ -25,6 +27,7 @@
 //! CLI (`biodyn sim`) reads scenarios and writes tables.
 
 pub mod base;
+pub mod control;
 pub mod energy;
 pub mod forces;
 pub mod integrate;
@@ -33,6 +36,7 @@ pub mod response;
 mod system;
 
 pub use base::{BaseMotion, BaseProfile, Jolt};
+pub use control::{Controller, Intention, JointPd};
 pub use energy::{Energy, energy};
 pub use forces::{Contact, ContactKind, JointCoord, JointElement, JointLaw};
 pub use integrate::{Event, EventKind, Integrator, SimOptions, Stats, Trajectory, simulate};

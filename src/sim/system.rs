@@ -2,6 +2,7 @@
 
 use nalgebra::{DVector, Matrix3, Unit, Vector3};
 
+use super::control::Controller;
 use super::forces::{ContactForce, spherical_force_direction};
 use super::lie::right_jacobian_inverse;
 use super::{BaseMotion, Contact, ContactKind, JointCoord, JointElement, JointLaw, SimError};
@@ -17,6 +18,7 @@ pub struct SimModel {
     base: BaseMotion,
     elements: Vec<JointElement>,
     contacts: Vec<Contact>,
+    controller: Option<Controller>,
 }
 
 /// Work space of one simulation (one per thread): the model's [`Data`] and the
@@ -33,6 +35,13 @@ pub struct SimData {
     pub contact_point: Vec<Vector3<f64>>,
     /// `(θ, θ̇)` of each joint element at the last evaluation.
     pub coord: Vec<(f64, f64)>,
+    /// Actuator (controller) generalised forces of the last evaluation (nv).
+    pub tau_act: DVector<f64>,
+    /// Controller state at which the next evaluation is made (set by the integrator).
+    pub ctrl_state: Vec<f64>,
+    /// Controller state rates of the last evaluation.
+    pub ctrl_rate: Vec<f64>,
+    ctrl_scratch: Vec<f64>,
     ext: Vec<ExternalWrench>,
     pub(crate) zero: DVector<f64>,
 }
@@ -45,6 +54,7 @@ impl SimModel {
             base: BaseMotion::at_rest(),
             elements: Vec::new(),
             contacts: Vec::new(),
+            controller: None,
         }
     }
 
@@ -63,6 +73,34 @@ impl SimModel {
     /// Contacts.
     pub fn contacts(&self) -> &[Contact] {
         &self.contacts
+    }
+
+    /// The controller, if any.
+    pub fn controller(&self) -> Option<&Controller> {
+        self.controller.as_ref()
+    }
+
+    /// Set (or remove) the controller (validated).
+    pub fn set_controller(&mut self, c: Option<Controller>) -> Result<(), SimError> {
+        if let Some(c) = &c {
+            c.validate(&self.model)?;
+        }
+        self.controller = c;
+        Ok(())
+    }
+
+    /// Number of controller states.
+    pub fn n_ctrl_state(&self) -> usize {
+        self.controller.as_ref().map_or(0, |c| c.n_state())
+    }
+
+    /// The controller's initial state at `(q, v)`.
+    pub fn initial_ctrl_state(&self, sd: &mut SimData, q: &DVector<f64>, v: &DVector<f64>) {
+        sd.ctrl_state.fill(0.0);
+        if let Some(c) = &self.controller {
+            forward_kinematics_va(&self.model, &mut sd.data, q, v, &sd.zero);
+            c.initial_state(&self.model, &sd.data, &mut sd.ctrl_state);
+        }
     }
 
     /// Set the base motion (validated).
@@ -180,6 +218,10 @@ impl SimModel {
             ],
             contact_point: vec![Vector3::zeros(); self.contacts.len()],
             coord: vec![(0.0, 0.0); self.elements.len()],
+            tau_act: DVector::zeros(self.model.nv()),
+            ctrl_state: vec![0.0; self.n_ctrl_state()],
+            ctrl_rate: vec![0.0; self.n_ctrl_state()],
+            ctrl_scratch: vec![0.0; self.controller.as_ref().map_or(0, |c| c.n_actuated())],
             ext: Vec::with_capacity(self.contacts.len()),
             zero: DVector::zeros(self.model.nv()),
         }
@@ -270,8 +312,32 @@ impl SimModel {
             }
         }
         sd.ext.clear();
-        if !self.contacts.is_empty() {
+        if !self.contacts.is_empty() || self.controller.is_some() {
             forward_kinematics_va(m, &mut sd.data, q, v, &sd.zero);
+        }
+        sd.tau_act.fill(0.0);
+        if let Some(c) = &self.controller {
+            let SimData {
+                data,
+                tau_act,
+                ctrl_state,
+                ctrl_rate,
+                ctrl_scratch,
+                ..
+            } = sd;
+            c.evaluate(
+                m,
+                data,
+                qs,
+                vs,
+                ctrl_state,
+                tau_act,
+                ctrl_rate,
+                ctrl_scratch,
+            );
+            sd.tau += &sd.tau_act;
+        }
+        if !self.contacts.is_empty() {
             for (k, c) in self.contacts.iter().enumerate() {
                 let p = frame_position_world(m, &sd.data, c.frame);
                 let pd = frame_velocity_world(m, &sd.data, c.frame);

@@ -7,8 +7,8 @@ use biodyn::dynamics::{
 use biodyn::model::builtin::{self, Subject};
 use biodyn::model::{Data, FrameKind, JointKind, Model, ModelBuilder};
 use biodyn::sim::{
-    BaseMotion, BaseProfile, ContactKind, EventKind, Integrator, JointLaw, SimError, SimModel,
-    SimOptions, energy, simulate,
+    BaseMotion, BaseProfile, ContactKind, Controller, EventKind, Integrator, JointCoord, JointLaw,
+    JointPd, SimError, SimModel, SimOptions, energy, simulate,
 };
 use biodyn::spatial::{Inertia, Transform};
 use nalgebra::{DVector, Matrix3, Unit, Vector3};
@@ -756,4 +756,81 @@ fn one_dof_seat_sweep_transmissibility_is_analytic() {
             .iter()
             .all(|r| r.is_none())
     );
+}
+
+/// A joint PD holds a point pendulum (`l = 0.8 m`, 2 kg, hanging at θ = 0, gravity
+/// moment `−mgl sin θ`) at its target: with the feed-forward `mgl sin θ*` it settles at
+/// θ* exactly; without, at the equilibrium `k_p(θ* − θ) = mgl sin θ` (solved by Newton).
+#[test]
+fn joint_pd_holds_a_pendulum_at_its_target() {
+    let (mass, l) = (2.0, 0.8);
+    let mut b = ModelBuilder::new("pendulum");
+    b.body(
+        "bob",
+        None,
+        "pivot",
+        JointKind::Revolute {
+            axis: Unit::new_normalize(Vector3::y()),
+        },
+        Transform::IDENTITY,
+        Inertia::new(mass, Vector3::new(0.0, 0.0, -l), Matrix3::zeros()),
+    );
+    let model = b.build().unwrap();
+    let mgl = mass * 9.81 * l;
+    let (target, kp) = (0.6f64, 20.0);
+    // ζ = 0.5 on the linearised plant k = k_p + mgl cos θ*, I = m l².
+    let kd = 2.0 * 0.5 * ((kp + mgl * target.cos()) * mass * l * l).sqrt();
+    for ff in [true, false] {
+        let mut sim = SimModel::new(model.clone());
+        let pd = JointPd {
+            name: "pivot".into(),
+            coord: JointCoord { body: 0, axis: 0 },
+            kp,
+            kd,
+            target,
+            feedforward: if ff { mgl * target.sin() } else { 0.0 },
+        };
+        sim.set_controller(Some(Controller::Pd(vec![pd]))).unwrap();
+        let mut sd = sim.new_data();
+        let opts = SimOptions {
+            t_end: 10.0,
+            output_rate: 10.0,
+            integrator: TIGHT,
+        };
+        let tr = simulate(
+            &sim,
+            &mut sd,
+            &DVector::zeros(1),
+            &DVector::zeros(1),
+            &opts,
+            &mut |_| {},
+        )
+        .unwrap();
+        let expect = if ff {
+            target
+        } else {
+            let mut th = target;
+            for _ in 0..50 {
+                th -= (kp * (target - th) - mgl * th.sin()) / (-kp - mgl * th.cos());
+            }
+            th
+        };
+        let last = tr.q.len() - 1;
+        assert!(
+            (tr.q[last][0] - expect).abs() < 1e-7 && tr.v[last][0].abs() < 1e-6,
+            "feed-forward {ff}: {} vs {expect}",
+            tr.q[last][0]
+        );
+        // The applied torque is the PD law, recorded as the actuator's share.
+        let m = tr.tau_act[last][0];
+        assert!(
+            (m - (kp * (target - tr.q[last][0]) - kd * tr.v[last][0]
+                + if ff { mgl * target.sin() } else { 0.0 }))
+            .abs()
+                < 1e-9
+        );
+        if !ff {
+            assert!(expect < target - 0.1, "gravity pulls it short: {expect}");
+        }
+    }
 }
