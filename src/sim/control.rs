@@ -62,7 +62,8 @@ pub struct Intention {
     pub axis: Unit<Vector3<f64>>,
     /// A direction fixed in the angle body (its frame) whose angle about `axis` is θ.
     pub angle_ref_local: Vector3<f64>,
-    /// Actuated velocity coordinates (the lumbar and neck hinges).
+    /// Actuated velocity coordinates (the lumbar and neck hinges; for `trunk3` also the
+    /// pelvis rotation, the hip moment against the thighs on the seat).
     pub actuated: Vec<usize>,
     /// Gains of eq. 13: `k₁` (N/m), `c₁` (N·s/m), `k₂` (N·m/rad), `c₂` (N·m·s/rad).
     pub k1: f64,
@@ -148,16 +149,20 @@ impl Intention {
                     model: model.name().into(),
                 })?;
             let j = &model.bodies()[b].joint;
-            if !matches!(j.kind, JointKind::Revolute { .. }) {
-                return Err(bad(
-                    what,
-                    format!(
-                        "actuated joint '{name}' is {}; only revolute joints are actuated",
-                        j.kind.name()
-                    ),
-                ));
+            match j.kind {
+                JointKind::Revolute { .. } => dofs.push(j.idx_v),
+                // The rotation of a planar joint (its third coordinate).
+                JointKind::Planar => dofs.push(j.idx_v + 2),
+                _ => {
+                    return Err(bad(
+                        what,
+                        format!(
+                            "actuated joint '{name}' is {}; only revolute joints and the rotation of planar joints are actuated",
+                            j.kind.name()
+                        ),
+                    ));
+                }
             }
-            dofs.push(j.idx_v);
         }
         let mut c = Intention {
             point_body,
@@ -519,8 +524,12 @@ mod tests {
             &["seat_plane"],
             [1.0; 5],
         )
-        .unwrap_err();
-        assert!(e.to_string().contains("revolute"), "{e}");
+        .unwrap();
+        assert_eq!(
+            e.actuated,
+            [2],
+            "a planar joint is actuated in its rotation"
+        );
     }
 
     #[test]

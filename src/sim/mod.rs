@@ -18,6 +18,8 @@
 //!   [`simulate`] returns a [`Trajectory`].
 //! * [`response`] — linearisation about an equilibrium (finite-difference state matrix)
 //!   and its frequency response, harmonic fits of simulated responses: transmissibility.
+//! * [`scenario`] — versioned TOML scenario files (parsed from text) built into a
+//!   simulation, its initial state and options.
 //! * [`energy`] — kinetic, gravitational and elastic energy (the conservation tests).
 //!
 //! Frames: the model's world frame is the **base frame** (seat / vehicle floor), which
@@ -33,6 +35,7 @@ pub mod forces;
 pub mod integrate;
 pub mod lie;
 pub mod response;
+pub mod scenario;
 mod system;
 
 pub use base::{BaseMotion, BaseProfile, Jolt};
@@ -61,6 +64,13 @@ pub enum SimError {
         time: f64,
         body: String,
         reason: String,
+    },
+    /// A scenario file is malformed or has a bad value: `key` is its dotted path.
+    #[error("{origin}: `{key}`: {message}")]
+    Scenario {
+        origin: String,
+        key: String,
+        message: String,
     },
     /// The adaptive integrator could not meet its tolerance with a usable step.
     #[error("step size underflow at t = {time:.6} s (h = {step:e} s)")]

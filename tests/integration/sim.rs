@@ -13,6 +13,8 @@ use biodyn::sim::{
 use biodyn::spatial::{Inertia, Transform};
 use nalgebra::{DVector, Matrix3, Unit, Vector3};
 
+use biodyn::sim::scenario::Scenario;
+
 use super::rng::StdRng;
 
 fn random_state(m: &Model, rng: &mut StdRng, dq: f64, dv: f64) -> (DVector<f64>, DVector<f64>) {
@@ -833,4 +835,127 @@ fn joint_pd_holds_a_pendulum_at_its_target() {
             assert!(expect < target - 0.1, "gravity pulls it short: {expect}");
         }
     }
+}
+
+/// Pelvis tilt (rad, + = backward) of a scenario's run and the base acceleration.
+fn seed000_run(text: &str, origin: &str) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let sc = Scenario::parse(text, origin).unwrap();
+    let b = sc.build(origin).unwrap();
+    let mut sd = b.sim.new_data();
+    let tr = simulate(&b.sim, &mut sd, &b.q0, &b.v0, &b.options, &mut |_| {}).unwrap();
+    let tilt = tr.q.iter().map(|q| q[2]).collect();
+    let ax = tr.base_accel.iter().map(|a| a.x).collect();
+    (tr.t, tilt, ax)
+}
+
+/// Seed 000's four conditions (subjects A and B at 1.2 and 0.8 m/s², Tables 3–4 trial 1 gains):
+/// settled on the seat before the onset; during the acceleration the pelvis tilts in the
+/// direction of the inertial load (backward), less than the apparent vertical leans
+/// (`atan(a/g)`: a body leaning further would topple); after the release it returns toward
+/// the target (mean of the last second within 30 % of the peak). With the same gains the response scales with the input (small-deflection
+/// linearity): peak(1.2)/peak(0.8) = 1.5 within 15 %.
+#[test]
+fn seed000_occupant_leans_with_the_load_and_returns_to_the_target() {
+    let mut peaks = Vec::new();
+    for name in ["A_1.2", "A_0.8", "B_1.2", "B_0.8"] {
+        let path = format!("scenarios/seed000_{name}.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (t, tilt, ax) = seed000_run(&text, &path);
+        let a_max = ax.iter().copied().fold(0.0, f64::max);
+        let on: Vec<usize> = (0..t.len()).filter(|&k| ax[k] > 1e-9).collect();
+        let (k_on, k_off) = (on[0], *on.last().unwrap());
+        assert!(
+            tilt[k_on - 1].abs() < 1e-4,
+            "{name}: not settled before the onset: {}",
+            tilt[k_on - 1]
+        );
+        let peak = tilt[k_on..=k_off]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let trough = tilt[k_on..=k_off]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let lean = (a_max / 9.81).atan();
+        assert!(
+            peak > 0.0 && peak < lean,
+            "{name}: peak tilt {peak} (apparent vertical {lean})"
+        );
+        assert!(
+            trough > -0.5 * peak,
+            "{name}: tilts forward against the load: {trough}"
+        );
+        // After the release the lagged controller may still swing about the target:
+        // the mean over the last second is what has returned.
+        let tail = &tilt[tilt.len() - 100..];
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        let swing = tail.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        assert!(
+            mean.abs() < 0.3 * peak,
+            "{name}: no return toward the target: mean {mean} vs peak {peak}"
+        );
+        eprintln!(
+            "{name}: peak {peak:.4} rad, trough {trough:.4}, last 1 s mean {mean:.4}, |max| {swing:.4}"
+        );
+        peaks.push(peak);
+    }
+    let path = "scenarios/seed000_A_1.2.toml";
+    let text = std::fs::read_to_string(path).unwrap();
+    let slow = text
+        .replace("accel = 1.2", "accel = 0.8")
+        .replace("speed = 3.0", "speed = 2.0");
+    let (_, tilt, _) = seed000_run(&slow, path);
+    let peak_slow = tilt.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let ratio = peaks[0] / peak_slow;
+    eprintln!("A, same gains: peak ratio 1.2/0.8 = {ratio:.3}");
+    assert!((ratio / 1.5 - 1.0).abs() < 0.15, "ratio {ratio}");
+}
+
+/// Bad scenario files are errors naming the key: unknown keys (top level, in a table, in
+/// a tagged profile), wrong types, bad values, unknown names, the wrong version.
+#[test]
+fn bad_scenario_files_name_the_key() {
+    let path = "scenarios/seed000_A_1.2.toml";
+    let good = std::fs::read_to_string(path).unwrap();
+    assert!(Scenario::parse(&good, path).unwrap().build(path).is_ok());
+    let cases: [(&str, &str, &str); 9] = [
+        (
+            "name = \"seed000_A_1.2\"",
+            "name = \"x\"\nspeling = 1",
+            "speling",
+        ),
+        ("rtol = 1e-7", "rtol = 1e-7\nrtoll = 1", "rtoll"),
+        ("jerk = 6.0", "jerk = 6.0\nphase = 1.0", "phase"),
+        ("stiffness = 6.0e5", "stiffness = \"stiff\"", "stiffness"),
+        ("stiffness = 6.0e5", "stiffness = -6.0e5", "contact[0]"),
+        (
+            "frame = \"seat_front\"",
+            "frame = \"seat_middle\"",
+            "contact[0].frame",
+        ),
+        ("joint = \"lumbar\"", "joint = \"lumbarr\"", "element[0]"),
+        (
+            "integrator = \"dopri5\"",
+            "integrator = \"euler\"",
+            "sim.integrator",
+        ),
+        ("version = 1", "version = 2", "version"),
+    ];
+    for (from, to, key) in cases {
+        assert!(good.contains(from), "{from}");
+        let bad = good.replacen(from, to, 1);
+        let e = Scenario::parse(&bad, path)
+            .and_then(|s| s.build(path))
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains(key) && msg.contains(path), "{to}: {msg}");
+    }
+    let bad = good.replacen("k1 = 545.2", "k1 = -545.2", 1);
+    let msg = Scenario::parse(&bad, path)
+        .unwrap()
+        .build(path)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("controller") && msg.contains("gains"), "{msg}");
 }
