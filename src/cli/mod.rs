@@ -16,6 +16,7 @@ pub mod inspect;
 mod model;
 mod report;
 mod run;
+pub mod sim;
 mod synth;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
@@ -55,6 +56,9 @@ pub enum Command {
     /// Sim-to-real gap diagnosis of a session: where model and measurements disagree,
     /// which unmodelled effect causes it, how far the held-out gap shrinks.
     Gap(gap::GapArgs),
+    /// Forward simulation of a scenario file: the inverse pipeline's tables for the
+    /// simulated motion, virtual markers as TRC, provenance.
+    Sim(sim::SimArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -75,5 +79,6 @@ where
         Command::Report(args) => report::run(&args),
         Command::Arm(args) => arm::run(args),
         Command::Gap(args) => gap::run(&args),
+        Command::Sim(args) => sim::run(&args).map(|()| ExitCode::SUCCESS),
     }
 }

@@ -959,3 +959,117 @@ fn bad_scenario_files_name_the_key() {
         .to_string();
     assert!(msg.contains("controller") && msg.contains("gains"), "{msg}");
 }
+
+/// Rows of a Parquet table as `(frame, joint, dof-or-axes, value)` for the named columns.
+fn parquet_rows(
+    path: &std::path::Path,
+    key: &str,
+    sub: &str,
+    value: &str,
+) -> Vec<(i64, String, String, f64)> {
+    use biodyn::table::{Column, Table};
+    let t = Table::read_parquet(path).unwrap();
+    let col = |n: &str| {
+        &t.columns[t
+            .names
+            .iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("{n}"))]
+    };
+    let (Column::I64(fr), Column::Str(k), Column::Str(s), Column::F64(v)) =
+        (col("frame"), col(key), col(sub), col(value))
+    else {
+        panic!("column types of {}", path.display())
+    };
+    (0..fr.len())
+        .map(|i| (fr[i], k[i].clone(), s[i].clone(), v[i]))
+        .collect()
+}
+
+/// `biodyn sim` on a 2 s seed-000 run: every table is written (CSV + Parquet), the TRC
+/// reads back with the model's markers, and the joint loads that inverse dynamics
+/// re-derives from the simulated q, q̇, q̈ (with the contact forces and the apparent
+/// gravity) equal the torques the simulator applied (passive + actuator) at the lumbar
+/// and neck hinges: RNEA ∘ ABA = identity. A blown-up run writes nothing.
+#[test]
+fn biodyn_sim_writes_tables_whose_inverse_dynamics_is_the_applied_torque() {
+    let dir = std::env::temp_dir().join(format!("biodyn-sim-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string("scenarios/seed000_A_1.2.toml")
+        .unwrap()
+        .replace("t_end_s = 5.0", "t_end_s = 2.0");
+    let scen = dir.join("short.toml");
+    std::fs::write(&scen, &text).unwrap();
+    let out = dir.join("out");
+    let args = [
+        "biodyn",
+        "sim",
+        scen.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    biodyn::cli::main_with_args(args).unwrap();
+    for t in [
+        "kinematics",
+        "joint_loads",
+        "com",
+        "cop",
+        "contacts",
+        "actuators",
+    ] {
+        for ext in ["csv", "parquet"] {
+            assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
+        }
+    }
+    assert!(out.join("provenance.json").is_file());
+    let trc = biodyn::io::trc::read_trc(out.join("markers.trc"), None).unwrap();
+    assert_eq!(trc.markers.labels, ["C7", "SACR", "HEAD"]);
+    assert_eq!(trc.markers.n_frames, 201);
+    let loads = parquet_rows(
+        &out.join("joint_loads.parquet"),
+        "joint",
+        "expressed_in",
+        "mz",
+    );
+    let acts = parquet_rows(&out.join("actuators.parquet"), "joint", "dof", "tau_joint");
+    let applied = |j: &str, k: i64| acts.iter().find(|r| r.0 == k && r.1 == j).unwrap().3;
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for r in loads
+        .iter()
+        .filter(|r| r.2 == "child" && (r.1 == "lumbar" || r.1 == "neck"))
+    {
+        let tau = applied(&r.1, r.0);
+        worst = worst.max((r.3 - tau).abs());
+        peak = peak.max(tau.abs());
+    }
+    eprintln!("RNEA vs applied hinge torque: worst {worst:e} N·m of peak {peak} N·m");
+    assert!(
+        peak > 1.0 && worst < 1e-8 * peak.max(1.0),
+        "worst {worst}, peak {peak}"
+    );
+    // One kinematics row per sample and DOF.
+    let kin = parquet_rows(&out.join("kinematics.parquet"), "joint", "dof", "q");
+    assert_eq!(kin.len(), 201 * 5);
+    // A seat far too soft: blow-up naming time and body, no output folder.
+    let soft = text.replace("stiffness = 6.0e5", "stiffness = 6.0e2");
+    std::fs::write(&scen, soft).unwrap();
+    let out2 = dir.join("out2");
+    let args = [
+        "biodyn",
+        "sim",
+        scen.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--quiet",
+    ];
+    let e = biodyn::cli::main_with_args(args).unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("blew up") && msg.contains("pelvis") && msg.contains("nothing was written"),
+        "{msg}"
+    );
+    assert!(!out2.exists() && !out2.with_extension("partial").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,428 @@
+//! `biodyn sim SCENARIO [--out DIR]`: run a scenario file forward and write the inverse
+//! pipeline's tables for the simulated motion.
+//!
+//! Tables (CSV + Parquet, the same writers and columns as `biodyn run`): `kinematics`
+//! (the `ik_status` column says `converged`: the motion is exact), `joint_loads`,
+//! `com`, `cop` (one "plate" per contact point, `global` = all of them) — all from RNEA
+//! of the simulated `q, q̇, q̈` with the contact forces and the apparent gravity
+//! `g − a_base(t)`, so "lab" axes are the base (seat) frame — plus the simulator's own
+//! `contacts` (force, normal force, penetration, point per contact and sample) and
+//! `actuators` (per DOF: all joint generalised forces and the controller's share).
+//! Virtual markers (the model's marker frames, base frame, mm) go to `markers.trc`, so
+//! the simulated trial can be fed back through `biodyn run`. Everything is written
+//! into `DIR.partial` and renamed to `DIR` at the end: a simulation that blows up
+//! stops with the time and the body and writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use nalgebra::Vector3;
+
+use crate::kinematics::{forward_kinematics, frame_position_world};
+use crate::model::{Data, FrameKind, Model};
+use crate::pipeline::TrialId;
+use crate::pipeline::contacts::{Assignment, PlateSeries};
+use crate::pipeline::dynamics::{DynamicsOptions, TrialDynamics, inverse_dynamics};
+use crate::pipeline::ik::{id_columns, kinematics_table};
+use crate::pipeline::loads_tables::{com_table, cop_table, joint_loads_table};
+use crate::pipeline::provenance::{git_commit, sha256_hex};
+use crate::sim::scenario::{Built, Scenario};
+use crate::sim::{Trajectory, simulate};
+use crate::table::{Column, Dict, Table};
+
+/// Arguments of `biodyn sim`.
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// Scenario file (`scenarios/*.toml`, format in docs/formats.md).
+    pub scenario: PathBuf,
+    /// Output folder (default: `biodyn-sim/<scenario name>` in the current folder).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `biodyn sim`.
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    let origin = args.scenario.display().to_string();
+    let text = std::fs::read_to_string(&args.scenario)
+        .with_context(|| format!("cannot read scenario {origin}"))?;
+    let sc = Scenario::parse(&text, &origin)?;
+    let built = sc.build(&origin)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("biodyn-sim").join(&sc.name));
+    if out.is_dir() && !out.join("provenance.json").is_file() {
+        bail!(
+            "{}: exists and was not written by biodyn sim (no provenance.json); choose another --out",
+            out.display()
+        );
+    }
+    let started = Instant::now();
+    let n_out = (built.options.t_end * built.options.output_rate + 1e-9).floor() as u64;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(n_out), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} samples ({elapsed})")
+                .expect("template")
+                .progress_chars("=> "),
+        );
+        b.set_message(format!("sim {}", sc.name));
+        b
+    };
+    let mut sd = built.sim.new_data();
+    let rate = built.options.output_rate;
+    let tr = simulate(
+        &built.sim,
+        &mut sd,
+        &built.q0,
+        &built.v0,
+        &built.options,
+        &mut |t| bar.set_position((t * rate).round() as u64),
+    );
+    bar.finish_and_clear();
+    let tr = tr.with_context(|| format!("simulation of {origin} failed; nothing was written"))?;
+    let sim_seconds = started.elapsed().as_secs_f64();
+    let id = TrialId {
+        subject: sc.subject.clone(),
+        trial: sc.name.clone(),
+        condition: sc.condition.clone(),
+    };
+    let tables = sim_tables(&built, &id, &tr);
+    let partial = out.with_extension("partial");
+    if partial.exists() {
+        std::fs::remove_dir_all(&partial)
+            .with_context(|| format!("cannot clear {}", partial.display()))?;
+    }
+    std::fs::create_dir_all(&partial)
+        .with_context(|| format!("cannot create {}", partial.display()))?;
+    let written = write_all(
+        &partial,
+        &tables,
+        &built,
+        &tr,
+        &sc,
+        &text,
+        &origin,
+        sim_seconds,
+    );
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&partial);
+        return Err(e);
+    }
+    if out.exists() {
+        std::fs::remove_dir_all(&out)
+            .with_context(|| format!("cannot replace {}", out.display()))?;
+    }
+    std::fs::rename(&partial, &out).with_context(|| format!("cannot create {}", out.display()))?;
+    eprintln!(
+        "{}: {} samples, {} steps ({} rejected), {} events, {:.2} s → {}",
+        sc.name,
+        tr.t.len(),
+        tr.stats.steps,
+        tr.stats.rejected,
+        tr.events.len(),
+        sim_seconds,
+        out.display()
+    );
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_all(
+    dir: &Path,
+    tables: &[Table],
+    built: &Built,
+    tr: &Trajectory,
+    sc: &Scenario,
+    text: &str,
+    origin: &str,
+    sim_seconds: f64,
+) -> anyhow::Result<()> {
+    for t in tables {
+        t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
+        t.write_parquet(&dir.join(format!("{}.parquet", t.name)))?;
+    }
+    let trc = markers_trc(built.sim.model(), tr);
+    std::fs::write(dir.join("markers.trc"), trc).context("cannot write markers.trc")?;
+    let model = built.sim.model();
+    let prov = serde_json::json!({
+        "schema": "biodyn.provenance/1",
+        "biodyn_version": env!("CARGO_PKG_VERSION"),
+        "output_format": crate::pipeline::OUTPUT_FORMAT,
+        "git_commit": git_commit(),
+        "command": std::env::args().collect::<Vec<_>>(),
+        "finished_unix_s": std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0),
+        "scenario": {"file": origin, "sha256": sha256_hex(text.as_bytes()), "name": sc.name, "description": sc.description, "version": sc.version},
+        "model": {"builtin": sc.model.builtin, "name": model.name(), "mass_kg": model.total_mass(), "dof": model.nv()},
+        "integrator": format!("{:?}", built.options.integrator),
+        "t_end_s": built.options.t_end,
+        "output_rate_hz": built.options.output_rate,
+        "stats": {"steps": tr.stats.steps, "rejected": tr.stats.rejected, "evaluations": tr.stats.evaluations, "h_min_s": tr.stats.h_min, "h_max_s": tr.stats.h_max},
+        "events": tr.events.iter().map(|e| serde_json::json!({"time_s": e.time, "kind": format!("{:?}", e.kind), "name": e.name})).collect::<Vec<_>>(),
+        "wall_seconds": {"simulate": sim_seconds},
+        "outputs": tables.iter().map(|t| t.name.clone()).chain(["markers.trc".to_string()]).collect::<Vec<_>>(),
+    });
+    std::fs::write(
+        dir.join("provenance.json"),
+        serde_json::to_string_pretty(&prov).expect("json"),
+    )
+    .context("cannot write provenance.json")?;
+    Ok(())
+}
+
+/// The tables of a simulated trajectory.
+pub fn sim_tables(built: &Built, id: &TrialId, tr: &Trajectory) -> Vec<Table> {
+    let model = built.sim.model();
+    let n = tr.t.len();
+    let traj = crate::kinematics::IkTrajectory {
+        q: tr.q.clone(),
+        reports: vec![
+            crate::kinematics::IkReport {
+                status: crate::kinematics::IkStatus::Converged,
+                iterations: 0,
+                markers_used: 0,
+                rms_error: 0.0,
+                max_error: 0.0,
+            };
+            n
+        ],
+        residuals: Vec::new(),
+        measured: Vec::new(),
+        n_markers: 0,
+    };
+    let kin = kinematics_table(model, id, &traj, &tr.v, &tr.a, &tr.t);
+    let d = dynamics(model, built, tr);
+    let names: Vec<String> = built
+        .sim
+        .contacts()
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
+    let raw: Vec<Vec<f64>> = (0..names.len())
+        .map(|c| tr.contact.iter().map(|f| f[c].force.z).collect())
+        .collect();
+    vec![
+        kin,
+        joint_loads_table(model, id, &d, &tr.t),
+        com_table(model, id, &d, &tr.t),
+        cop_table(id, &names, &raw, &d, &tr.t),
+        contacts_table(built, id, tr),
+        actuators_table(model, id, tr),
+    ]
+}
+
+/// RNEA of the simulated motion, frame by frame under that frame's apparent gravity
+/// `g − a_base(t)` (exact in the translating base frame), with the contact forces as
+/// plate wrenches on their bodies.
+fn dynamics(model: &Model, built: &Built, tr: &Trajectory) -> TrialDynamics {
+    let n = tr.t.len();
+    let contacts = built.sim.contacts();
+    let asg: Vec<Assignment> = contacts
+        .iter()
+        .enumerate()
+        .map(|(p, c)| Assignment {
+            plate: p,
+            body: Some(model.frames()[c.frame].body),
+            how: "given",
+            evidence: Vec::new(),
+        })
+        .collect();
+    let opts = DynamicsOptions {
+        cop_threshold_n: 1e-9,
+        height_m: built.height_m,
+    };
+    let nb = model.nbodies();
+    let nan3 = Vector3::repeat(f64::NAN);
+    let mut out = TrialDynamics {
+        n_frames: n,
+        tau: Vec::with_capacity(n),
+        joint_lab: Vec::with_capacity(n * nb),
+        joint_parent: Vec::with_capacity(n * nb),
+        joint_child: Vec::with_capacity(n * nb),
+        residual: Vec::with_capacity(n),
+        com: Vec::with_capacity(n),
+        body_com: Vec::with_capacity(n * nb),
+        cop: vec![(nan3, f64::NAN, f64::NAN); contacts.len() * n],
+        global_cop: Vec::with_capacity(n),
+        feet_cop: Vec::with_capacity(n),
+        body_weight_n: model.total_mass() * model.gravity().norm(),
+        height_m: built.height_m,
+    };
+    let mut mk = model.clone();
+    for k in 0..n {
+        mk.gravity = model.gravity() - tr.base_accel[k];
+        let plates: Vec<PlateSeries> = contacts
+            .iter()
+            .enumerate()
+            .map(|(c, ct)| {
+                let f = tr.contact[k][c].force;
+                let p = tr.contact_point[k][c];
+                PlateSeries {
+                    name: ct.name.clone(),
+                    force: vec![f],
+                    moment_origin: vec![p.cross(&f)],
+                    corners: None,
+                    surface_z: ct.surface_point.z,
+                }
+            })
+            .collect();
+        let d = inverse_dynamics(
+            &mk,
+            std::slice::from_ref(&tr.q[k]),
+            std::slice::from_ref(&tr.v[k]),
+            std::slice::from_ref(&tr.a[k]),
+            &plates,
+            &asg,
+            &opts,
+        );
+        out.tau.extend(d.tau);
+        out.joint_lab.extend(d.joint_lab);
+        out.joint_parent.extend(d.joint_parent);
+        out.joint_child.extend(d.joint_child);
+        out.residual.extend(d.residual);
+        out.com.extend(d.com);
+        out.body_com.extend(d.body_com);
+        out.global_cop.extend(d.global_cop);
+        out.feet_cop.extend(d.feet_cop);
+        for c in 0..contacts.len() {
+            out.cop[c * n + k] = d.cop[c];
+        }
+    }
+    out
+}
+
+/// `contacts`: per sample and contact, the force on the body (N, base frame), its
+/// normal part (N), the penetration (m) and the contact point (m).
+fn contacts_table(built: &Built, id: &TrialId, tr: &Trajectory) -> Table {
+    let model = built.sim.model();
+    let cs = built.sim.contacts();
+    let rows = tr.t.len() * cs.len();
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut names, mut bodies) = (Dict::with_capacity(rows), Dict::with_capacity(rows));
+    let mut c: [Vec<f64>; 8] = std::array::from_fn(|_| Vec::with_capacity(rows));
+    for k in 0..tr.t.len() {
+        for (i, ct) in cs.iter().enumerate() {
+            frames.push(k as i64);
+            times.push(tr.t[k]);
+            names.push(&ct.name);
+            bodies.push(&model.bodies()[model.frames()[ct.frame].body].name);
+            let f = &tr.contact[k][i];
+            let p = tr.contact_point[k][i];
+            for (j, x) in [
+                f.force.x,
+                f.force.y,
+                f.force.z,
+                f.normal,
+                f.penetration,
+                p.x,
+                p.y,
+                p.z,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                c[j].push(x);
+            }
+        }
+    }
+    let mut t = Table::new("contacts");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("contact", Column::Dict(names))
+        .push("body", Column::Dict(bodies));
+    for (name, col) in [
+        "fx",
+        "fy",
+        "fz",
+        "normal_n",
+        "penetration_m",
+        "px",
+        "py",
+        "pz",
+    ]
+    .iter()
+    .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `actuators`: per sample and DOF, the generalised force of all joint elements and
+/// actuators (`tau_joint`) and the controller's share (`tau_actuator`), N or N·m.
+fn actuators_table(model: &Model, id: &TrialId, tr: &Trajectory) -> Table {
+    let nv = model.nv();
+    let rows = tr.t.len() * nv;
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut joints, mut dofs) = (Dict::with_capacity(rows), Dict::with_capacity(rows));
+    let (mut tj, mut ta) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    for k in 0..tr.t.len() {
+        for b in model.bodies() {
+            let j = &b.joint;
+            for (d, name) in crate::pipeline::ik::dof_names(&j.kind).iter().enumerate() {
+                frames.push(k as i64);
+                times.push(tr.t[k]);
+                joints.push(&j.name);
+                dofs.push(name);
+                tj.push(tr.tau_joint[k][j.idx_v + d]);
+                ta.push(tr.tau_act[k][j.idx_v + d]);
+            }
+        }
+    }
+    let mut t = Table::new("actuators");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("joint", Column::Dict(joints))
+        .push("dof", Column::Dict(dofs))
+        .push("tau_joint", Column::F64(tj))
+        .push("tau_actuator", Column::F64(ta));
+    t
+}
+
+/// The model's marker frames over the trajectory as an OpenSim TRC (mm, base frame).
+fn markers_trc(model: &Model, tr: &Trajectory) -> String {
+    use std::fmt::Write;
+    let markers = model.frames_of_kind(FrameKind::Marker);
+    let n = tr.t.len();
+    let rate = if n > 1 {
+        1.0 / (tr.t[1] - tr.t[0])
+    } else {
+        1.0
+    };
+    let mut s = String::new();
+    let _ = writeln!(s, "PathFileType\t4\t(X/Y/Z)\tmarkers.trc");
+    let _ = writeln!(
+        s,
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames"
+    );
+    let _ = writeln!(
+        s,
+        "{rate}\t{rate}\t{n}\t{}\tmm\t{rate}\t1\t{n}",
+        markers.len()
+    );
+    s.push_str("Frame#\tTime");
+    for &m in &markers {
+        let _ = write!(s, "\t{}\t\t", model.frames()[m].name);
+    }
+    s.push_str("\n\t");
+    for i in 1..=markers.len() {
+        let _ = write!(s, "\tX{i}\tY{i}\tZ{i}");
+    }
+    s.push_str("\n\n");
+    let mut data = Data::new(model);
+    for k in 0..n {
+        forward_kinematics(model, &mut data, &tr.q[k]);
+        let _ = write!(s, "{}\t{:.6}", k + 1, tr.t[k]);
+        for &m in &markers {
+            let p = frame_position_world(model, &data, m) * 1000.0;
+            let _ = write!(s, "\t{:.6}\t{:.6}\t{:.6}", p.x, p.y, p.z);
+        }
+        s.push('\n');
+    }
+    s
+}
