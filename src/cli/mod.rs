@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod arm;
 mod gap;
 mod id;
+mod identify;
 mod ik;
 pub mod inspect;
 mod model;
@@ -59,6 +60,9 @@ pub enum Command {
     /// Forward simulation of a scenario file: the inverse pipeline's tables for the
     /// simulated motion, virtual markers as TRC, provenance.
     Sim(sim::SimArgs),
+    /// Fit seed 000's intention gains (k1, c1, k2, c2, tau) to measured trials of one
+    /// condition: eq. 16, Nelder–Mead, multi-start, 95 % intervals.
+    Identify(identify::IdentifyArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -80,5 +84,6 @@ where
         Command::Arm(args) => arm::run(args),
         Command::Gap(args) => gap::run(&args),
         Command::Sim(args) => sim::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Identify(args) => identify::run(&args).map(|()| ExitCode::SUCCESS),
     }
 }

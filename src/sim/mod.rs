@@ -20,6 +20,8 @@
 //!   and its frequency response, harmonic fits of simulated responses: transmissibility.
 //! * [`scenario`] — versioned TOML scenario files (parsed from text) built into a
 //!   simulation, its initial state and options.
+//! * [`identify`] — seed 000's intention gains fitted to measured markers (eq. 16,
+//!   Nelder–Mead, multi-start, trials in parallel, linearised intervals).
 //! * [`energy`] — kinetic, gravitational and elastic energy (the conservation tests).
 //!
 //! Frames: the model's world frame is the **base frame** (seat / vehicle floor), which
@@ -32,6 +34,7 @@ pub mod base;
 pub mod control;
 pub mod energy;
 pub mod forces;
+pub mod identify;
 pub mod integrate;
 pub mod lie;
 pub mod response;

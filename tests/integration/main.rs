@@ -9,6 +9,7 @@ mod consistency;
 mod gap;
 mod golden_mujoco;
 mod golden_pinocchio;
+mod identify;
 mod ik;
 mod ik_cli;
 mod imu_arm;
