@@ -11,11 +11,13 @@ use clap::{Parser, Subcommand};
 mod arm;
 mod gap;
 mod id;
+mod identify;
 mod ik;
 pub mod inspect;
 mod model;
 mod report;
 mod run;
+pub mod sim;
 mod synth;
 
 /// biodyn — turn a biomechanics lab session (motion-capture markers, force plates,
@@ -55,6 +57,12 @@ pub enum Command {
     /// Sim-to-real gap diagnosis of a session: where model and measurements disagree,
     /// which unmodelled effect causes it, how far the held-out gap shrinks.
     Gap(gap::GapArgs),
+    /// Forward simulation of a scenario file: the inverse pipeline's tables for the
+    /// simulated motion, virtual markers as TRC, provenance.
+    Sim(sim::SimArgs),
+    /// Fit seed 000's intention gains (k1, c1, k2, c2, tau) to measured trials of one
+    /// condition: eq. 16, Nelder–Mead, multi-start, 95 % intervals.
+    Identify(identify::IdentifyArgs),
 }
 
 /// Parse `args` and run the chosen subcommand.
@@ -75,5 +83,7 @@ where
         Command::Report(args) => report::run(&args),
         Command::Arm(args) => arm::run(args),
         Command::Gap(args) => gap::run(&args),
+        Command::Sim(args) => sim::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Identify(args) => identify::run(&args).map(|()| ExitCode::SUCCESS),
     }
 }

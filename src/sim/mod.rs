@@ -6,6 +6,8 @@
 //!   a neutral angle, one-way joint stops, nonlinear passive resistance), contact points
 //!   ([`Contact`]: seat `N = k·yᵉ + c·ẏ` with a tangential spring–damper, or floor
 //!   contact with regularised Coulomb friction) and a moving base ([`BaseMotion`]).
+//! * [`control`] — controllers: seed 000's intention forces (eq. 13) through the
+//!   inverse model (Jacobian transpose) with the torque lag of eq. 15, and a joint PD.
 //! * [`base`] — prescribed base accelerations: constant, step, jerk-limited ramp, sine,
 //!   swept sine, sampled column, triangular jolts superimposed.
 //! * [`forces`] — the force laws, each a pure function of the kinematics.
@@ -16,6 +18,10 @@
 //!   [`simulate`] returns a [`Trajectory`].
 //! * [`response`] — linearisation about an equilibrium (finite-difference state matrix)
 //!   and its frequency response, harmonic fits of simulated responses: transmissibility.
+//! * [`scenario`] — versioned TOML scenario files (parsed from text) built into a
+//!   simulation, its initial state and options.
+//! * [`identify`] — seed 000's intention gains fitted to measured markers (eq. 16,
+//!   Nelder–Mead, multi-start, trials in parallel, linearised intervals).
 //! * [`energy`] — kinetic, gravitational and elastic energy (the conservation tests).
 //!
 //! Frames: the model's world frame is the **base frame** (seat / vehicle floor), which
@@ -25,14 +31,18 @@
 //! CLI (`biodyn sim`) reads scenarios and writes tables.
 
 pub mod base;
+pub mod control;
 pub mod energy;
 pub mod forces;
+pub mod identify;
 pub mod integrate;
 pub mod lie;
 pub mod response;
+pub mod scenario;
 mod system;
 
 pub use base::{BaseMotion, BaseProfile, Jolt};
+pub use control::{Controller, Intention, JointPd};
 pub use energy::{Energy, energy};
 pub use forces::{Contact, ContactKind, JointCoord, JointElement, JointLaw};
 pub use integrate::{Event, EventKind, Integrator, SimOptions, Stats, Trajectory, simulate};
@@ -57,6 +67,13 @@ pub enum SimError {
         time: f64,
         body: String,
         reason: String,
+    },
+    /// A scenario file is malformed or has a bad value: `key` is its dotted path.
+    #[error("{origin}: `{key}`: {message}")]
+    Scenario {
+        origin: String,
+        key: String,
+        message: String,
     },
     /// The adaptive integrator could not meet its tolerance with a usable step.
     #[error("step size underflow at t = {time:.6} s (h = {step:e} s)")]

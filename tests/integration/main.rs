@@ -11,6 +11,7 @@ mod gap;
 mod gap_report;
 mod golden_mujoco;
 mod golden_pinocchio;
+mod identify;
 mod ik;
 mod ik_cli;
 mod imu_arm;

@@ -7,11 +7,13 @@ use biodyn::dynamics::{
 use biodyn::model::builtin::{self, Subject};
 use biodyn::model::{Data, FrameKind, JointKind, Model, ModelBuilder};
 use biodyn::sim::{
-    BaseMotion, BaseProfile, ContactKind, EventKind, Integrator, JointLaw, SimError, SimModel,
-    SimOptions, energy, simulate,
+    BaseMotion, BaseProfile, ContactKind, Controller, EventKind, Integrator, JointCoord, JointLaw,
+    JointPd, SimError, SimModel, SimOptions, energy, simulate,
 };
 use biodyn::spatial::{Inertia, Transform};
 use nalgebra::{DVector, Matrix3, Unit, Vector3};
+
+use biodyn::sim::scenario::Scenario;
 
 use super::rng::StdRng;
 
@@ -756,4 +758,318 @@ fn one_dof_seat_sweep_transmissibility_is_analytic() {
             .iter()
             .all(|r| r.is_none())
     );
+}
+
+/// A joint PD holds a point pendulum (`l = 0.8 m`, 2 kg, hanging at θ = 0, gravity
+/// moment `−mgl sin θ`) at its target: with the feed-forward `mgl sin θ*` it settles at
+/// θ* exactly; without, at the equilibrium `k_p(θ* − θ) = mgl sin θ` (solved by Newton).
+#[test]
+fn joint_pd_holds_a_pendulum_at_its_target() {
+    let (mass, l) = (2.0, 0.8);
+    let mut b = ModelBuilder::new("pendulum");
+    b.body(
+        "bob",
+        None,
+        "pivot",
+        JointKind::Revolute {
+            axis: Unit::new_normalize(Vector3::y()),
+        },
+        Transform::IDENTITY,
+        Inertia::new(mass, Vector3::new(0.0, 0.0, -l), Matrix3::zeros()),
+    );
+    let model = b.build().unwrap();
+    let mgl = mass * 9.81 * l;
+    let (target, kp) = (0.6f64, 20.0);
+    // ζ = 0.5 on the linearised plant k = k_p + mgl cos θ*, I = m l².
+    let kd = 2.0 * 0.5 * ((kp + mgl * target.cos()) * mass * l * l).sqrt();
+    for ff in [true, false] {
+        let mut sim = SimModel::new(model.clone());
+        let pd = JointPd {
+            name: "pivot".into(),
+            coord: JointCoord { body: 0, axis: 0 },
+            kp,
+            kd,
+            target,
+            feedforward: if ff { mgl * target.sin() } else { 0.0 },
+        };
+        sim.set_controller(Some(Controller::Pd(vec![pd]))).unwrap();
+        let mut sd = sim.new_data();
+        let opts = SimOptions {
+            t_end: 10.0,
+            output_rate: 10.0,
+            integrator: TIGHT,
+        };
+        let tr = simulate(
+            &sim,
+            &mut sd,
+            &DVector::zeros(1),
+            &DVector::zeros(1),
+            &opts,
+            &mut |_| {},
+        )
+        .unwrap();
+        let expect = if ff {
+            target
+        } else {
+            let mut th = target;
+            for _ in 0..50 {
+                th -= (kp * (target - th) - mgl * th.sin()) / (-kp - mgl * th.cos());
+            }
+            th
+        };
+        let last = tr.q.len() - 1;
+        assert!(
+            (tr.q[last][0] - expect).abs() < 1e-7 && tr.v[last][0].abs() < 1e-6,
+            "feed-forward {ff}: {} vs {expect}",
+            tr.q[last][0]
+        );
+        // The applied torque is the PD law, recorded as the actuator's share.
+        let m = tr.tau_act[last][0];
+        assert!(
+            (m - (kp * (target - tr.q[last][0]) - kd * tr.v[last][0]
+                + if ff { mgl * target.sin() } else { 0.0 }))
+            .abs()
+                < 1e-9
+        );
+        if !ff {
+            assert!(expect < target - 0.1, "gravity pulls it short: {expect}");
+        }
+    }
+}
+
+/// Pelvis tilt (rad, + = backward) of a scenario's run and the base acceleration.
+fn seed000_run(text: &str, origin: &str) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let sc = Scenario::parse(text, origin).unwrap();
+    let b = sc.build(origin).unwrap();
+    let mut sd = b.sim.new_data();
+    let tr = simulate(&b.sim, &mut sd, &b.q0, &b.v0, &b.options, &mut |_| {}).unwrap();
+    let tilt = tr.q.iter().map(|q| q[2]).collect();
+    let ax = tr.base_accel.iter().map(|a| a.x).collect();
+    (tr.t, tilt, ax)
+}
+
+/// Seed 000's four conditions (subjects A and B at 1.2 and 0.8 m/s², Tables 3–4 trial 1 gains):
+/// settled on the seat before the onset; during the acceleration the pelvis tilts in the
+/// direction of the inertial load (backward), less than the apparent vertical leans
+/// (`atan(a/g)`: a body leaning further would topple); after the release it returns toward
+/// the target (mean of the last second within 30 % of the peak). With the same gains the response scales with the input (small-deflection
+/// linearity): peak(1.2)/peak(0.8) = 1.5 within 15 %.
+#[test]
+fn seed000_occupant_leans_with_the_load_and_returns_to_the_target() {
+    let mut peaks = Vec::new();
+    for name in ["A_1.2", "A_0.8", "B_1.2", "B_0.8"] {
+        let path = format!("scenarios/seed000_{name}.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (t, tilt, ax) = seed000_run(&text, &path);
+        let a_max = ax.iter().copied().fold(0.0, f64::max);
+        let on: Vec<usize> = (0..t.len()).filter(|&k| ax[k] > 1e-9).collect();
+        let (k_on, k_off) = (on[0], *on.last().unwrap());
+        assert!(
+            tilt[k_on - 1].abs() < 1e-4,
+            "{name}: not settled before the onset: {}",
+            tilt[k_on - 1]
+        );
+        let peak = tilt[k_on..=k_off]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let trough = tilt[k_on..=k_off]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let lean = (a_max / 9.81).atan();
+        assert!(
+            peak > 0.0 && peak < lean,
+            "{name}: peak tilt {peak} (apparent vertical {lean})"
+        );
+        assert!(
+            trough > -0.5 * peak,
+            "{name}: tilts forward against the load: {trough}"
+        );
+        // After the release the lagged controller may still swing about the target:
+        // the mean over the last second is what has returned.
+        let tail = &tilt[tilt.len() - 100..];
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        let swing = tail.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        assert!(
+            mean.abs() < 0.3 * peak,
+            "{name}: no return toward the target: mean {mean} vs peak {peak}"
+        );
+        eprintln!(
+            "{name}: peak {peak:.4} rad, trough {trough:.4}, last 1 s mean {mean:.4}, |max| {swing:.4}"
+        );
+        peaks.push(peak);
+    }
+    let path = "scenarios/seed000_A_1.2.toml";
+    let text = std::fs::read_to_string(path).unwrap();
+    let slow = text
+        .replace("accel = 1.2", "accel = 0.8")
+        .replace("speed = 3.0", "speed = 2.0");
+    let (_, tilt, _) = seed000_run(&slow, path);
+    let peak_slow = tilt.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let ratio = peaks[0] / peak_slow;
+    eprintln!("A, same gains: peak ratio 1.2/0.8 = {ratio:.3}");
+    assert!((ratio / 1.5 - 1.0).abs() < 0.15, "ratio {ratio}");
+}
+
+/// Bad scenario files are errors naming the key: unknown keys (top level, in a table, in
+/// a tagged profile), wrong types, bad values, unknown names, the wrong version.
+#[test]
+fn bad_scenario_files_name_the_key() {
+    let path = "scenarios/seed000_A_1.2.toml";
+    let good = std::fs::read_to_string(path).unwrap();
+    assert!(Scenario::parse(&good, path).unwrap().build(path).is_ok());
+    let cases: [(&str, &str, &str); 9] = [
+        (
+            "name = \"seed000_A_1.2\"",
+            "name = \"x\"\nspeling = 1",
+            "speling",
+        ),
+        ("rtol = 1e-7", "rtol = 1e-7\nrtoll = 1", "rtoll"),
+        ("jerk = 6.0", "jerk = 6.0\nphase = 1.0", "phase"),
+        ("stiffness = 6.0e5", "stiffness = \"stiff\"", "stiffness"),
+        ("stiffness = 6.0e5", "stiffness = -6.0e5", "contact[0]"),
+        (
+            "frame = \"seat_front\"",
+            "frame = \"seat_middle\"",
+            "contact[0].frame",
+        ),
+        ("joint = \"lumbar\"", "joint = \"lumbarr\"", "element[0]"),
+        (
+            "integrator = \"dopri5\"",
+            "integrator = \"euler\"",
+            "sim.integrator",
+        ),
+        ("version = 1", "version = 2", "version"),
+    ];
+    for (from, to, key) in cases {
+        assert!(good.contains(from), "{from}");
+        let bad = good.replacen(from, to, 1);
+        let e = Scenario::parse(&bad, path)
+            .and_then(|s| s.build(path))
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains(key) && msg.contains(path), "{to}: {msg}");
+    }
+    let bad = good.replacen("k1 = 545.2", "k1 = -545.2", 1);
+    let msg = Scenario::parse(&bad, path)
+        .unwrap()
+        .build(path)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("controller") && msg.contains("gains"), "{msg}");
+}
+
+/// Rows of a Parquet table as `(frame, joint, dof-or-axes, value)` for the named columns.
+fn parquet_rows(
+    path: &std::path::Path,
+    key: &str,
+    sub: &str,
+    value: &str,
+) -> Vec<(i64, String, String, f64)> {
+    use biodyn::table::{Column, Table};
+    let t = Table::read_parquet(path).unwrap();
+    let col = |n: &str| {
+        &t.columns[t
+            .names
+            .iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("{n}"))]
+    };
+    let (Column::I64(fr), Column::Str(k), Column::Str(s), Column::F64(v)) =
+        (col("frame"), col(key), col(sub), col(value))
+    else {
+        panic!("column types of {}", path.display())
+    };
+    (0..fr.len())
+        .map(|i| (fr[i], k[i].clone(), s[i].clone(), v[i]))
+        .collect()
+}
+
+/// `biodyn sim` on a 2 s seed-000 run: every table is written (CSV + Parquet), the TRC
+/// reads back with the model's markers, and the joint loads that inverse dynamics
+/// re-derives from the simulated q, q̇, q̈ (with the contact forces and the apparent
+/// gravity) equal the torques the simulator applied (passive + actuator) at the lumbar
+/// and neck hinges: RNEA ∘ ABA = identity. A blown-up run writes nothing.
+#[test]
+fn biodyn_sim_writes_tables_whose_inverse_dynamics_is_the_applied_torque() {
+    let dir = std::env::temp_dir().join(format!("biodyn-sim-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string("scenarios/seed000_A_1.2.toml")
+        .unwrap()
+        .replace("t_end_s = 5.0", "t_end_s = 2.0");
+    let scen = dir.join("short.toml");
+    std::fs::write(&scen, &text).unwrap();
+    let out = dir.join("out");
+    let args = [
+        "biodyn",
+        "sim",
+        scen.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    biodyn::cli::main_with_args(args).unwrap();
+    for t in [
+        "kinematics",
+        "joint_loads",
+        "com",
+        "cop",
+        "contacts",
+        "actuators",
+    ] {
+        for ext in ["csv", "parquet"] {
+            assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
+        }
+    }
+    assert!(out.join("provenance.json").is_file());
+    let trc = biodyn::io::trc::read_trc(out.join("markers.trc"), None).unwrap();
+    assert_eq!(trc.markers.labels, ["C7", "SACR", "HEAD"]);
+    assert_eq!(trc.markers.n_frames, 201);
+    let loads = parquet_rows(
+        &out.join("joint_loads.parquet"),
+        "joint",
+        "expressed_in",
+        "mz",
+    );
+    let acts = parquet_rows(&out.join("actuators.parquet"), "joint", "dof", "tau_joint");
+    let applied = |j: &str, k: i64| acts.iter().find(|r| r.0 == k && r.1 == j).unwrap().3;
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for r in loads
+        .iter()
+        .filter(|r| r.2 == "child" && (r.1 == "lumbar" || r.1 == "neck"))
+    {
+        let tau = applied(&r.1, r.0);
+        worst = worst.max((r.3 - tau).abs());
+        peak = peak.max(tau.abs());
+    }
+    eprintln!("RNEA vs applied hinge torque: worst {worst:e} N·m of peak {peak} N·m");
+    assert!(
+        peak > 1.0 && worst < 1e-8 * peak.max(1.0),
+        "worst {worst}, peak {peak}"
+    );
+    // One kinematics row per sample and DOF.
+    let kin = parquet_rows(&out.join("kinematics.parquet"), "joint", "dof", "q");
+    assert_eq!(kin.len(), 201 * 5);
+    // A seat far too soft: blow-up naming time and body, no output folder.
+    let soft = text.replace("stiffness = 6.0e5", "stiffness = 6.0e2");
+    std::fs::write(&scen, soft).unwrap();
+    let out2 = dir.join("out2");
+    let args = [
+        "biodyn",
+        "sim",
+        scen.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--quiet",
+    ];
+    let e = biodyn::cli::main_with_args(args).unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("blew up") && msg.contains("pelvis") && msg.contains("nothing was written"),
+        "{msg}"
+    );
+    assert!(!out2.exists() && !out2.with_extension("partial").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }
