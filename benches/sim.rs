@@ -231,6 +231,21 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    // Pure rigid-body dynamics under gravity (no force elements, no contacts): the model
+    // MuJoCo steps in `scripts/peers/mujoco_step.py` (biodyn's own MJCF export of huston17,
+    // RK4, 1 ms, the same kind of initial state), for the side-by-side in docs/benchmarks.md.
+    let rigid = SimModel::new(builtin::huston17().unwrap());
+    let mut rd = rigid.new_data();
+    g.bench_function("rk4_1ms_rigid_1000_steps", |b| {
+        b.iter(|| {
+            black_box(
+                simulate(&rigid, &mut rd, &q0, &v0, &opts, &mut |_| {})
+                    .unwrap()
+                    .stats
+                    .steps,
+            )
+        })
+    });
     g.finish();
 }
 
