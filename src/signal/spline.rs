@@ -92,6 +92,9 @@ pub struct SmoothingSpline {
     s0: Vec<f64>,
     s1: Vec<f64>,
     s2: Vec<f64>,
+    /// Score the GCV search with the plain [`Self::evaluate`] instead of the fused
+    /// [`Self::score`] (unit tests compare the two paths).
+    reference: bool,
 }
 
 /// Bounds of the GCV search in log10 α (sample units): from (almost) interpolation to
@@ -116,6 +119,7 @@ impl SmoothingSpline {
             s0: Vec::new(),
             s1: Vec::new(),
             s2: Vec::new(),
+            reference: false,
         })
     }
 
@@ -271,7 +275,7 @@ impl SmoothingSpline {
         let (mut best_k, mut best_v) = (0usize, f64::INFINITY);
         for k in 0..=steps {
             let la = LOG_ALPHA_MIN + k as f64 * LOG_ALPHA_STEP;
-            let v = self.evaluate(x, 10f64.powf(la)).0;
+            let v = self.v(x, 10f64.powf(la));
             if v < best_v {
                 best_v = v;
                 best_k = k;
@@ -286,26 +290,26 @@ impl SmoothingSpline {
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         let mut c = b - phi * (b - a);
         let mut d = a + phi * (b - a);
-        let mut fc = self.evaluate(x, 10f64.powf(c)).0;
-        let mut fd = self.evaluate(x, 10f64.powf(d)).0;
+        let mut fc = self.v(x, 10f64.powf(c));
+        let mut fd = self.v(x, 10f64.powf(d));
         while b - a > LOG_ALPHA_TOL {
             if fc < fd {
                 b = d;
                 d = c;
                 fd = fc;
                 c = b - phi * (b - a);
-                fc = self.evaluate(x, 10f64.powf(c)).0;
+                fc = self.v(x, 10f64.powf(c));
             } else {
                 a = c;
                 c = d;
                 fc = fd;
                 d = a + phi * (b - a);
-                fd = self.evaluate(x, 10f64.powf(d)).0;
+                fd = self.v(x, 10f64.powf(d));
             }
         }
         let la = 0.5 * (a + b);
         let best_grid = LOG_ALPHA_MIN + best_k as f64 * LOG_ALPHA_STEP;
-        if self.evaluate(x, 10f64.powf(la)).0 <= best_v {
+        if self.v(x, 10f64.powf(la)) <= best_v {
             10f64.powf(la)
         } else {
             10f64.powf(best_grid)
@@ -374,12 +378,18 @@ impl SmoothingSpline {
                 0.0
             }
         };
-        let mut rss = 0.0;
-        for (j, (gj, yj)) in self.g.iter_mut().zip(y).enumerate() {
+        let resid = |j: usize| -> f64 {
             let ji = j as isize;
-            let qg = gk(ji) - 2.0 * gk(ji - 1) + gk(ji - 2);
-            let r = alpha * qg;
-            *gj = yj - r;
+            alpha * (gk(ji) - 2.0 * gk(ji - 1) + gk(ji - 2))
+        };
+        for (j, (gj, yj)) in self.g.iter_mut().zip(y).enumerate() {
+            *gj = yj - resid(j);
+        }
+        // RSS summed from the last sample back (the order of `score`'s sweep, so both
+        // paths give bit-identical scores and the search takes the same steps).
+        let mut rss = 0.0;
+        for j in (0..n).rev() {
+            let r = resid(j);
             rss += r * r;
         }
         // Band of S = M⁻¹ (Hutchinson & de Hoog): s0 = S_ii, s1 = S_i,i+1, s2 = S_i,i+2.
@@ -395,18 +405,183 @@ impl SmoothingSpline {
             s0[i] = 1.0 / d[i] - (a1 * s1[i] + a2 * s2[i]);
         }
         // tr(S P), P = QᵀQ with bands (6, −4, 1).
+        // (Out of the band's reach s1, s2 are ±0, so the terms vanish.) Summed backwards.
         let mut tr = 0.0;
-        for i in 0..m {
-            tr += 6.0 * s0[i];
-            if i + 1 < m {
-                tr -= 8.0 * s1[i];
-            }
-            if i + 2 < m {
-                tr += 2.0 * s2[i];
-            }
+        for i in (0..m).rev() {
+            tr += 6.0 * s0[i] - 8.0 * s1[i] + 2.0 * s2[i];
         }
         let tr_ia = alpha * tr;
         let gcv = n as f64 * rss / (tr_ia * tr_ia);
         (gcv, rss, tr_ia)
+    }
+
+    /// The GCV score at `alpha` by the search's chosen path.
+    fn v(&mut self, y: &[f64], alpha: f64) -> f64 {
+        if self.reference {
+            self.evaluate(y, alpha).0
+        } else {
+            self.score(y, alpha)
+        }
+    }
+
+    /// GCV score alone for one α (unit spacing), the same arithmetic as
+    /// [`Self::evaluate`] fused into two sweeps without bounds checks or branches: a
+    /// forward sweep factors `M = LDLᵀ` and solves `L D w = Qᵀy`; a backward sweep
+    /// finishes `γ = L⁻ᵀ w`, accumulates the residuals `α (Qγ)ⱼ` into RSS and runs the
+    /// Hutchinson–de Hoog recursion on rolling scalars, summing `tr(S QᵀQ)` as it goes.
+    /// Every operation and both sums' order match [`Self::evaluate`], so the score is
+    /// bit-identical and the search takes the same steps. Leaves `g` untouched.
+    fn score(&mut self, y: &[f64], alpha: f64) -> f64 {
+        let n = y.len();
+        let m = n - 2;
+        let (m0, m1, m2) = (2.0 / 3.0 + 6.0 * alpha, 1.0 / 6.0 - 4.0 * alpha, alpha);
+        let d = &mut self.d[..m];
+        let l1 = &mut self.l1[..m];
+        let l2 = &mut self.l2[..m];
+        let w = &mut self.gamma[..m];
+        // Forward sweep; rows 0 and 1 have no (or one) sub-diagonal neighbour.
+        let q = |i: usize| y[i] - 2.0 * y[i + 1] + y[i + 2];
+        let mut dm2 = m0;
+        let mut zm2 = q(0);
+        let mut l1m1 = (m1 - 0.0) / dm2;
+        d[0] = dm2;
+        l1[0] = 0.0;
+        l2[0] = 0.0;
+        w[0] = zm2 / dm2;
+        let mut dm1 = m0;
+        dm1 -= l1m1 * l1m1 * dm2;
+        let mut zm1 = q(1) - l1m1 * zm2;
+        d[1] = dm1;
+        l1[1] = l1m1;
+        l2[1] = 0.0;
+        w[1] = zm1 / dm1;
+        for ((((di_out, l1_out), l2_out), w_out), yw) in d[2..]
+            .iter_mut()
+            .zip(&mut l1[2..])
+            .zip(&mut l2[2..])
+            .zip(&mut w[2..])
+            .zip(y[2..].windows(3))
+        {
+            let l2i = m2 / dm2;
+            let t = l2i * dm2 * l1m1;
+            let l1i = (m1 - t) / dm1;
+            let mut di = m0;
+            di -= l1i * l1i * dm1;
+            di -= l2i * l2i * dm2;
+            let z = (yw[0] - 2.0 * yw[1] + yw[2]) - l1i * zm1 - l2i * zm2;
+            *di_out = di;
+            *l1_out = l1i;
+            *l2_out = l2i;
+            *w_out = z / di;
+            (dm2, dm1, zm2, zm1, l1m1) = (dm1, di, zm1, z, l1i);
+        }
+        // Backward sweep: γᵢ, residual α(Qγ)_{i+2}, band of S = M⁻¹, tr(S QᵀQ).
+        let (mut g1, mut g2) = (0.0, 0.0); // γ_{i+1}, γ_{i+2}
+        let (mut a1, mut a2, mut b1) = (0.0, 0.0, 0.0); // l1_{i+1}, l2_{i+2}, l2_{i+1}
+        let (mut s11, mut s12, mut s22) = (0.0, 0.0, 0.0); // S_{i+1,i+1}, S_{i+1,i+2}, S_{i+2,i+2}
+        let (mut rss, mut tr) = (0.0, 0.0);
+        for (((&l1i, &l2i), &di), &wi) in l1.iter().zip(l2.iter()).zip(d.iter()).zip(w.iter()).rev()
+        {
+            let gi = wi - a1 * g1 - a2 * g2;
+            let r = alpha * (g2 - 2.0 * g1 + gi);
+            rss += r * r;
+            let s2 = -(a1 * s12 + a2 * s22);
+            let s1 = -(a1 * s11 + a2 * s12);
+            let s0 = 1.0 / di - (a1 * s1 + a2 * s2);
+            tr += 6.0 * s0 - 8.0 * s1 + 2.0 * s2;
+            (g2, g1) = (g1, gi);
+            (s22, s11, s12) = (s11, s0, s1);
+            (a2, b1, a1) = (b1, l2i, l1i);
+        }
+        // Residuals 1 and 0 (γ₋₁ = γ₋₂ = 0); g1 = γ₀, g2 = γ₁.
+        let r1 = alpha * (g2 - 2.0 * g1);
+        let r0 = alpha * g1;
+        rss += r1 * r1;
+        rss += r0 * r0;
+        let tr_ia = alpha * tr;
+        n as f64 * rss / (tr_ia * tr_ia)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Smooth movement plus optional uniform noise (xorshift), NaN gaps optional.
+    fn signal(n: usize, noise_m: f64, gaps: bool) -> Vec<f64> {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut x: Vec<f64> = (0..n)
+            .map(|k| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let t = k as f64 / 100.0;
+                0.4 * (1.3 * t).sin() + 0.1 * (4.1 * t).cos() + noise_m * u
+            })
+            .collect();
+        if gaps {
+            x[n / 3..n / 3 + 7].fill(f64::NAN);
+            x[n / 2..n / 2 + 3].fill(f64::NAN); // a 3-sample run then another gap
+            x[n / 2 + 6..n / 2 + 9].fill(f64::NAN);
+        }
+        x
+    }
+
+    fn rel(a: &[f64], b: &[f64]) -> f64 {
+        let scale = b
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold(0f64, |m, v| m.max(v.abs()));
+        a.iter().zip(b).fold(0f64, |m, (p, q)| {
+            assert_eq!(p.is_finite(), q.is_finite(), "NaN pattern differs");
+            if p.is_finite() {
+                m.max((p - q).abs() / scale)
+            } else {
+                m
+            }
+        })
+    }
+
+    #[test]
+    fn fused_gcv_score_equals_the_reference_evaluation() {
+        let mut sp = SmoothingSpline::new(100.0).unwrap();
+        for (n, noise) in [(5, 0.0), (6, 1e-3), (40, 1e-3), (400, 0.0), (400, 2e-3)] {
+            let x = signal(n, noise, false);
+            sp.resize(n);
+            for k in -12..=28 {
+                let alpha = 10f64.powf(0.5 * k as f64);
+                let fast = sp.score(&x, alpha);
+                let reference = sp.evaluate(&x, alpha).0;
+                let e = ((fast - reference) / reference).abs();
+                assert!(
+                    e < 1e-9,
+                    "n {n}, alpha {alpha:e}: V {fast:e} vs {reference:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fast_gcv_path_equals_reference_path_with_and_without_noise_and_gaps() {
+        for (noise, gaps) in [(0.0, false), (1.5e-3, false), (0.0, true), (1.5e-3, true)] {
+            let x = signal(700, noise, gaps);
+            let mut out = Vec::new();
+            for reference in [false, true] {
+                let mut sp = SmoothingSpline::new(100.0).unwrap();
+                sp.reference = reference;
+                let (mut s, mut d1, mut d2) = (vec![0.0; 700], vec![0.0; 700], vec![0.0; 700]);
+                let rep = sp.smooth_gaps_into(&x, SplineSmoothing::Gcv, &mut s, &mut d1, &mut d2);
+                let rep = rep.unwrap();
+                assert_eq!(rep.filtered_runs, if gaps { 3 } else { 1 });
+                out.push((s, d1, d2));
+            }
+            let (f, r) = (&out[0], &out[1]);
+            let (es, e1, e2) = (rel(&f.0, &r.0), rel(&f.1, &r.1), rel(&f.2, &r.2));
+            assert!(
+                es < 1e-9 && e1 < 1e-9 && e2 < 1e-9,
+                "noise {noise}, gaps {gaps}: rel diff s {es:e}, d1 {e1:e}, d2 {e2:e}"
+            );
+        }
     }
 }
