@@ -92,6 +92,8 @@ pub struct SmoothingSpline {
     s0: Vec<f64>,
     s1: Vec<f64>,
     s2: Vec<f64>,
+    /// Per-row `[d, l1, l2, w]` of [`Self::score`]'s forward sweep (one stream).
+    rows: Vec<[f64; 4]>,
     /// Score the GCV search with the plain [`Self::evaluate`] instead of the fused
     /// [`Self::score`] (unit tests compare the two paths).
     reference: bool,
@@ -119,6 +121,7 @@ impl SmoothingSpline {
             s0: Vec::new(),
             s1: Vec::new(),
             s2: Vec::new(),
+            rows: Vec::new(),
             reference: false,
         })
     }
@@ -267,6 +270,8 @@ impl SmoothingSpline {
         }
         self.g.clear();
         self.g.resize(n, 0.0);
+        self.rows.clear();
+        self.rows.resize(m, [0.0; 4]);
     }
 
     /// Minimise GCV over log10 α: grid, then golden section around the best grid point.
@@ -425,7 +430,7 @@ impl SmoothingSpline {
     }
 
     /// GCV score alone for one α (unit spacing), the same arithmetic as
-    /// [`Self::evaluate`] fused into two sweeps without bounds checks or branches: a
+    /// [`Self::evaluate`] fused into two sweeps over one row stream `[d, l1, l2, w]`: a
     /// forward sweep factors `M = LDLᵀ` and solves `L D w = Qᵀy`; a backward sweep
     /// finishes `γ = L⁻ᵀ w`, accumulates the residuals `α (Qγ)ⱼ` into RSS and runs the
     /// Hutchinson–de Hoog recursion on rolling scalars, summing `tr(S QᵀQ)` as it goes.
@@ -435,33 +440,18 @@ impl SmoothingSpline {
         let n = y.len();
         let m = n - 2;
         let (m0, m1, m2) = (2.0 / 3.0 + 6.0 * alpha, 1.0 / 6.0 - 4.0 * alpha, alpha);
-        let d = &mut self.d[..m];
-        let l1 = &mut self.l1[..m];
-        let l2 = &mut self.l2[..m];
-        let w = &mut self.gamma[..m];
+        let rows = &mut self.rows[..m];
         // Forward sweep; rows 0 and 1 have no (or one) sub-diagonal neighbour.
         let q = |i: usize| y[i] - 2.0 * y[i + 1] + y[i + 2];
         let mut dm2 = m0;
         let mut zm2 = q(0);
         let mut l1m1 = (m1 - 0.0) / dm2;
-        d[0] = dm2;
-        l1[0] = 0.0;
-        l2[0] = 0.0;
-        w[0] = zm2 / dm2;
+        rows[0] = [dm2, 0.0, 0.0, zm2 / dm2];
         let mut dm1 = m0;
         dm1 -= l1m1 * l1m1 * dm2;
         let mut zm1 = q(1) - l1m1 * zm2;
-        d[1] = dm1;
-        l1[1] = l1m1;
-        l2[1] = 0.0;
-        w[1] = zm1 / dm1;
-        for ((((di_out, l1_out), l2_out), w_out), yw) in d[2..]
-            .iter_mut()
-            .zip(&mut l1[2..])
-            .zip(&mut l2[2..])
-            .zip(&mut w[2..])
-            .zip(y[2..].windows(3))
-        {
+        rows[1] = [dm1, l1m1, 0.0, zm1 / dm1];
+        for (row, yw) in rows[2..].iter_mut().zip(y[2..].windows(3)) {
             let l2i = m2 / dm2;
             let t = l2i * dm2 * l1m1;
             let l1i = (m1 - t) / dm1;
@@ -469,10 +459,7 @@ impl SmoothingSpline {
             di -= l1i * l1i * dm1;
             di -= l2i * l2i * dm2;
             let z = (yw[0] - 2.0 * yw[1] + yw[2]) - l1i * zm1 - l2i * zm2;
-            *di_out = di;
-            *l1_out = l1i;
-            *l2_out = l2i;
-            *w_out = z / di;
+            *row = [di, l1i, l2i, z / di];
             (dm2, dm1, zm2, zm1, l1m1) = (dm1, di, zm1, z, l1i);
         }
         // Backward sweep: γᵢ, residual α(Qγ)_{i+2}, band of S = M⁻¹, tr(S QᵀQ).
@@ -480,8 +467,7 @@ impl SmoothingSpline {
         let (mut a1, mut a2, mut b1) = (0.0, 0.0, 0.0); // l1_{i+1}, l2_{i+2}, l2_{i+1}
         let (mut s11, mut s12, mut s22) = (0.0, 0.0, 0.0); // S_{i+1,i+1}, S_{i+1,i+2}, S_{i+2,i+2}
         let (mut rss, mut tr) = (0.0, 0.0);
-        for (((&l1i, &l2i), &di), &wi) in l1.iter().zip(l2.iter()).zip(d.iter()).zip(w.iter()).rev()
-        {
+        for &[di, l1i, l2i, wi] in rows.iter().rev() {
             let gi = wi - a1 * g1 - a2 * g2;
             let r = alpha * (g2 - 2.0 * g1 + gi);
             rss += r * r;
