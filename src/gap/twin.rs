@@ -74,6 +74,30 @@ pub fn noise_bandwidth(cutoff_hz: f64, rate_hz: f64) -> f64 {
     s * df / (0.5 * rate_hz)
 }
 
+/// Whether the session's pipeline smooths the markers by the GCV spline
+/// (`[markers] cutoff_hz = "gcv"`, before IK).
+pub fn uses_gcv(session: &GapSession) -> bool {
+    use crate::pipeline::config::{AutoWord, CutoffSetting, FilterTarget};
+    let m = &session.context.pipeline.markers;
+    m.cutoff_hz == CutoffSetting::Word(AutoWord::Gcv) && m.filter == FilterTarget::Markers
+}
+
+/// The GCV spline's median and largest equivalent cut-off (Hz) on trial `s`'s raw
+/// markers: the same smoothing the pipeline applied, run again on a copy (the solved
+/// trial keeps only its rule text). `None` if no coordinate could be fitted.
+pub fn gcv_cutoffs(s: &SolvedTrial) -> Option<(f64, f64)> {
+    let mut p = s.raw_targets.positions.clone();
+    let g = crate::pipeline::filter::gcv_smooth_targets(
+        &mut p,
+        &s.raw_targets.names,
+        s.raw_targets.rate_hz,
+        "twin",
+    )
+    .ok()?;
+    (g.median_cutoff_hz.is_finite() && g.median_cutoff_hz > 0.0)
+        .then_some((g.median_cutoff_hz, g.cutoff_range_hz.1))
+}
+
 /// Centre of a plate (m): its corners' mean, else 0 at the surface height.
 pub(super) fn plate_centre(p: &PlateSeries) -> Vector3<f64> {
     match p.corners {
@@ -88,12 +112,20 @@ pub fn measure_noise(session: &GapSession) -> NoiseModel {
     // Markers.
     let (mut s2, mut c) = (0.0, 0usize);
     let mut bw = 1.0;
+    let gcv = uses_gcv(session);
     for t in &session.trials {
         let s = &t.solved;
-        if s.marker_filter.cutoff_hz > 0.0 {
+        // The band the markers were smoothed to: the low-pass's cut-off, or the GCV
+        // spline's median equivalent cut-off (its gain has the same shape).
+        let fc = if gcv {
+            gcv_cutoffs(s).map_or(0.0, |c| c.0)
+        } else {
+            s.marker_filter.cutoff_hz
+        };
+        if fc > 0.0 {
             // Each trial's squared differences are divided by its own stop-band share
             // (trials may differ in rate or cut-off).
-            bw = noise_bandwidth(s.marker_filter.cutoff_hz, s.targets.rate_hz);
+            bw = noise_bandwidth(fc, s.targets.rate_hz);
             for (a, b) in s.raw_targets.positions.iter().zip(&s.targets.positions) {
                 for i in 0..3 {
                     let d = a[i] - b[i];
@@ -318,7 +350,17 @@ pub fn raw_band_fit(
             CutoffSetting::Hz(0.0)
         }
     };
-    cfg.markers.cutoff_hz = band(s.marker_cutoff_hz);
+    // Under GCV the pipeline records no marker cut-off (0): the raw band is `factor` ×
+    // the spline's median equivalent cut-off, as for a low-pass (no filter at all
+    // would carry the full marker noise, twice differentiated, into the twin's plate
+    // loads; docs/methods/gap.md "Twin under GCV smoothing"). The replicas then go
+    // through the same GCV smoothing as the trial.
+    let marker_fc = if uses_gcv(session) {
+        gcv_cutoffs(s).map_or(0.0, |c| c.0)
+    } else {
+        s.marker_cutoff_hz
+    };
+    cfg.markers.cutoff_hz = band(marker_fc);
     cfg.forces.cutoff_hz = band(s.force_cutoff_hz);
     let mut inp = session
         .context
@@ -388,7 +430,11 @@ pub fn run_twin(
     let thr = session.context.pipeline.forces.cop_threshold_n;
     let mut bases: Vec<TwinBase> = Vec::with_capacity(session.trials.len());
     for t in &session.trials {
-        bases.push(if band_factor > 0.0 {
+        // Under GCV the raw-band fit carries the marker noise, twice differentiated,
+        // into the consistent plate loads, which the plates' 20 Hz band keeps (twin
+        // cost 30× a clean trial's, docs/methods/gap.md "Twin under GCV smoothing"):
+        // the twin is re-synthesised from the pipeline's own GCV fit.
+        bases.push(if band_factor > 0.0 && !uses_gcv(session) {
             let hi = raw_band_fit(session, t, band_factor)?;
             twin_base(&hi, thr)
         } else {

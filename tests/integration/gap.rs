@@ -62,8 +62,18 @@ fn pre_issue14(planned: &[biodyn::synth::session::PlannedTrial]) -> Vec<SynthTri
 }
 
 fn synth(subject: Subject, seed: u64) -> Synth {
+    synth_with(subject, seed, true)
+}
+
+/// [`synth`] on the default `sts` pipeline and the current generator, or (`pinned`)
+/// on the pre-issue-14 fast design and matched 4 Hz low-passes.
+fn synth_with(subject: Subject, seed: u64, pinned: bool) -> Synth {
     let planned = plan(subject, seed, 0.0015);
-    let all = pre_issue14(&planned);
+    let all = if pinned {
+        pre_issue14(&planned)
+    } else {
+        biodyn::synth::session::generate_all(&planned).unwrap()
+    };
     let parse = |t: &SynthTrial, name: &str| {
         parse_c3d(&t.c3d_bytes(), name, &C3dOptions::default()).unwrap()
     };
@@ -83,8 +93,10 @@ fn synth(subject: Subject, seed: u64) -> Synth {
     // it the GCV spline for markers and 20 Hz for plates, under which clean sessions
     // are called "unexplained, structured": docs/methods/signal.md §7).
     let mut pipeline = resolve_pipeline("sts", Path::new(".")).unwrap().config;
-    pipeline.markers.cutoff_hz = CutoffSetting::Hz(4.0);
-    pipeline.forces.cutoff_hz = CutoffSetting::Hz(4.0);
+    if pinned {
+        pipeline.markers.cutoff_hz = CutoffSetting::Hz(4.0);
+        pipeline.forces.cutoff_hz = CutoffSetting::Hz(4.0);
+    }
     let plate_bodies = [(0, "foot_l"), (1, "foot_r"), (2, "pelvis")]
         .iter()
         .map(|(p, b)| (*p, b.to_string()))
@@ -345,8 +357,9 @@ fn assert_found(d: &Diagnosis, name: &str, param: &str, truth: f64, tol: f64) {
 
 #[test]
 fn gap_clean_sessions_are_null() {
+    // The default pipeline (GCV markers, 20 Hz plates) and the current generator.
     for (sub, seed) in [(male(), 1), (female(), 2), (male(), 5)] {
-        let d = synth(sub, seed).run(&quick());
+        let d = synth_with(sub, seed, false).run(&quick());
         show(&d);
         assert_eq!(d.verdict, Verdict::Null, "seed {seed}: {}", d.text);
         assert!(d.selected.is_empty());
@@ -368,9 +381,12 @@ fn gap_clean_sessions_are_null() {
 
 #[test]
 fn gap_finds_a_plate_time_offset() {
-    let mut s = synth(male(), 1);
+    // Default pipeline (GCV markers, 20 Hz plates).
+    let mut s = synth_with(male(), 1, false);
     s.lag_plate(Some(1), 8);
     assert_found(&s.run(&quick()), "time_offset:FP2", "dt", 8.0, 1.0);
+    // Pinned to 4 Hz: under GCV this case reads dt 8.5 ms and a null verdict
+    // (docs/methods/gap.md "Twin under GCV smoothing").
     let mut s = synth(female(), 2);
     s.lag_plate(None, 10);
     assert_found(&s.run(&quick()), "time_offset:all", "dt", 10.0, 1.0);
@@ -450,7 +466,7 @@ fn gap_finds_a_model_mass_error() {
 
 #[test]
 fn gap_out_of_library_drift_is_unexplained() {
-    let mut s = synth(male(), 1);
+    let mut s = synth_with(male(), 1, false);
     s.drift(0, 5.0);
     let d = s.run(&quick());
     show(&d);
