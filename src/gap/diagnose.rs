@@ -514,7 +514,18 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
     let unit_twin_mean: Vec<f64> = (0..nu)
         .map(|u| empty.ct.iter().map(|c| c[u]).sum::<f64>() / empty.ct.len() as f64)
         .collect();
-    let structured = (cost - tc_mean).max(f64::MIN_POSITIVE);
+    // The structured gap: the cost above the twin's mean. It can be ≤ 0 when the gap was
+    // found by the cell test alone (a few cells far above the twin while the session's
+    // total cost lies within the twin's spread); the share of it an effect closes is then
+    // undefined (NaN), not infinite.
+    let structured = cost - tc_mean;
+    let share = |dh: f64| {
+        if structured > 0.0 {
+            dh / structured
+        } else {
+            f64::NAN
+        }
+    };
     let z_gap = (cost - tc_mean) / tc_sd;
     let (map, cell_maxima) = gap_map(session, &ch, &twin);
     let max_cell_z = map
@@ -562,7 +573,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             null_mean: st.null_mean,
             null_sd: st.null_sd,
             z_heldout: z,
-            closed_fraction: st.dh / structured,
+            closed_fraction: share(st.dh),
             // Accepted: held-out gain beyond the twin null, estimates inside the
             // parameters' physical bounds (G7 plausibility).
             accepted: z > opts.z_accept
@@ -730,7 +741,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             est.ci90 = (theta[i] - half, theta[i] + half);
         }
         z_after = (cost_after - ca_mean) / ca_sd;
-        closed_fraction = st.dh / structured;
+        closed_fraction = share(st.dh);
         // Bootstrap over units.
         let mut rng = Rng::new(opts.seed ^ 0xB007);
         // A draw whose resampled units hold no cost above the twin's has no defined
@@ -747,7 +758,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             })
             .collect();
         fr.sort_by(f64::total_cmp);
-        if !fr.is_empty() {
+        if !fr.is_empty() && closed_fraction.is_finite() {
             let q = |p: f64| fr[((p * fr.len() as f64) as usize).min(fr.len() - 1)];
             closed_ci90 = (q(0.05), q(0.95));
         } else {

@@ -348,11 +348,25 @@ fn assert_found(d: &Diagnosis, name: &str, param: &str, truth: f64, tol: f64) {
         after < 0.5 * before,
         "held-out G2 mean-square excess {before} → {after}"
     );
-    assert!(
-        d.closed_fraction > 0.5
-            && d.closed_ci90.0 <= d.closed_fraction
-            && d.closed_fraction <= d.closed_ci90.1
-    );
+    // The closed share is defined when the session's total cost stands above the
+    // twin's mean; when the gap was found by the cell test alone it is undefined (NaN).
+    if d.closed_fraction.is_finite() {
+        assert!(
+            d.closed_fraction > 0.5
+                && d.closed_ci90.0 <= d.closed_fraction
+                && d.closed_fraction <= d.closed_ci90.1,
+            "closed {} CI {:?}",
+            d.closed_fraction,
+            d.closed_ci90
+        );
+    } else {
+        assert!(
+            d.z_gap <= d.thresholds.cost_z && d.max_cell_z > d.thresholds.cell_z,
+            "undefined closure without a cell-only detection: z {} max cell z {}",
+            d.z_gap,
+            d.max_cell_z
+        );
+    }
 }
 
 #[test]

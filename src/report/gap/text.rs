@@ -155,15 +155,23 @@ pub fn verdict_paragraph(d: &Diagnosis) -> String {
                 .map(|r| effect_phrase(r))
                 .collect::<Vec<_>>()
                 .join("; and ");
-            let mut s = format!(
-                "{}{}; correcting {} removes {:.0} % ({:.0}–{:.0} %) of the held-out structured root residual",
-                what[..1].to_uppercase(),
-                &what[1..],
-                if selected.len() > 1 { "them" } else { "it" },
-                100.0 * d.closed_fraction,
-                100.0 * d.closed_ci90.0,
-                100.0 * d.closed_ci90.1
-            );
+            let them = if selected.len() > 1 { "them" } else { "it" };
+            let mut s = if d.closed_fraction.is_finite() {
+                format!(
+                    "{}{}; correcting {them} removes {:.0} % ({:.0}–{:.0} %) of the held-out structured root residual",
+                    what[..1].to_uppercase(),
+                    &what[1..],
+                    100.0 * d.closed_fraction,
+                    100.0 * d.closed_ci90.0,
+                    100.0 * d.closed_ci90.1
+                )
+            } else {
+                format!(
+                    "{}{}; correcting {them} removes the held-out gap found in the gap map's cells (the session's total cost lies within the twin's spread, so no share of it is defined)",
+                    what[..1].to_uppercase(),
+                    &what[1..],
+                )
+            };
             if d.shrinkage.iter().any(|r| r.component == "Fz") {
                 s.push_str(&format!(
                     " (held-out vertical residual {} → {} % BW RMS; noise floor {} % BW)",
@@ -203,10 +211,14 @@ pub fn verdict_paragraph(d: &Diagnosis) -> String {
                 ));
             }
             if let Some(r) = selected.first().copied().or(d.effects.first()) {
+                let removed = if r.closed_fraction.is_finite() {
+                    format!("removes {:.0} % held-out", 100.0 * r.closed_fraction)
+                } else {
+                    "removes part of the held-out gap".to_string()
+                };
                 s.push_str(&format!(
-                    ". The best partial candidate is that {} (removes {:.0} % held-out, not enough to reach the noise floor); check the instruments and the model for an effect outside the library",
+                    ". The best partial candidate is that {} ({removed}, not enough to reach the noise floor); check the instruments and the model for an effect outside the library",
                     effect_phrase(r),
-                    100.0 * r.closed_fraction
                 ));
             }
             s.push('.');
