@@ -1073,3 +1073,32 @@ fn biodyn_sim_writes_tables_whose_inverse_dynamics_is_the_applied_torque() {
     assert!(!out2.exists() && !out2.with_extension("partial").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `energy` body by body equals the joint-space forms: `T = ½ vᵀ M(q) v` (CRBA) and
+/// `V_g = −m_total g·c_COM` (whole-body COM), on huston17 at random states.
+#[test]
+fn energy_matches_mass_matrix_and_whole_body_com() {
+    let model = builtin::huston17().unwrap();
+    let sim = SimModel::new(model.clone());
+    let mut sd = sim.new_data();
+    let mut data = Data::new(&model);
+    let mut rng = StdRng::seed_from_u64(17);
+    for _ in 0..5 {
+        let (q, v) = random_state(&model, &mut rng, 0.5, 2.0);
+        let e = energy(&sim, &mut sd, 0.0, &q, &v);
+        let m = biodyn::dynamics::crba(&model, &mut data, &q).clone();
+        let t = 0.5 * v.dot(&(&m * &v));
+        assert!(
+            (e.kinetic - t).abs() <= 1e-10 * (1.0 + t.abs()),
+            "{} vs {t}",
+            e.kinetic
+        );
+        let c = biodyn::dynamics::center_of_mass_position(&model, &mut data, &q);
+        let vg = -model.total_mass() * sim.apparent_gravity(0.0).dot(&c);
+        assert!(
+            (e.gravity - vg).abs() <= 1e-10 * (1.0 + vg.abs()),
+            "{} vs {vg}",
+            e.gravity
+        );
+    }
+}
