@@ -63,7 +63,8 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         );
     }
     let started = Instant::now();
-    let n_out = (built.options.t_end * built.options.output_rate + 1e-9).floor() as u64;
+    // Samples at t = 0, 1/rate, …, t_end: one more than the intervals.
+    let n_out = (built.options.t_end * built.options.output_rate + 1e-9).floor() as u64 + 1;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -24,6 +24,7 @@ use crate::pipeline::dynamics::TrialDynamics;
 use crate::pipeline::filter::{Signal, lowpass};
 use crate::pipeline::trial::SolvedTrial;
 use crate::signal::{FilterWorkspace, ShortRunPolicy};
+use crate::spatial::{Force, Transform};
 
 /// Half-width of the transition window around a contact change (s).
 pub const TRANSITION_S: f64 = 0.25;
@@ -303,12 +304,11 @@ pub fn cells(ch: &TrialChannels) -> Vec<Cell> {
     let (mut dx, mut dy) = (vec![f64::NAN; n], vec![f64::NAN; n]);
     for k in 0..n {
         if cop_ok(k) {
-            let (f, m) = wrench_at(
+            let (_, m) = wrench_at(
                 &ch.residual[k],
                 &ch.root[k],
                 &Vector3::new(ch.root[k].x, ch.root[k].y, 0.0),
             );
-            let _ = f;
             dx[k] = 1e3 * m.y / ch.fz_total[k];
             dy[k] = -1e3 * m.x / ch.fz_total[k];
         }
@@ -362,9 +362,11 @@ pub fn wrench_at(
     from: &Vector3<f64>,
     to: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>) {
-    let f = Vector3::new(r[0], r[1], r[2]);
-    let m = Vector3::new(r[3], r[4], r[5]);
-    (f, m + (from - to).cross(&f))
+    let w = Transform::from_translation(from - to).act_force(&Force {
+        f: Vector3::new(r[0], r[1], r[2]),
+        n: Vector3::new(r[3], r[4], r[5]),
+    });
+    (w.f, w.n)
 }
 
 /// Line of action of the mean residual over phase `phase`: unit direction, the point

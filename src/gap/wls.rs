@@ -46,7 +46,7 @@ pub(super) fn prepare(session: &GapSession, ch: &[TrialChannels], twin: &Twin) -
     for (i, c) in ch.iter().enumerate() {
         let n = c.n_frames();
         let mut var = vec![[0.0; 6]; n];
-        let mut ok = vec![c.valid(0); n];
+        let mut ok = vec![false; n];
         for k in 0..n {
             ok[k] = c.valid(k)
                 && twin.replicas.iter().all(|rep| {

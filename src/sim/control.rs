@@ -232,27 +232,15 @@ impl Intention {
             let j = &model.bodies()[b].joint;
             let col = data.world_m_body[b].act_motion(&data.subspace[b][k - j.idx_v]);
             let mut g = 0.0;
-            if is_ancestor_or_self(model, b, self.point_body) {
+            if model.is_ancestor(b, self.point_body) {
                 g += (col.lin + col.ang.cross(&s.p)).dot(&f1);
             }
-            if is_ancestor_or_self(model, b, self.angle_body) {
+            if model.is_ancestor(b, self.angle_body) {
                 g += col.ang.dot(&moment);
             }
             *slot = g;
         }
     }
-}
-
-/// Whether body `a` is `b` or one of its ancestors.
-fn is_ancestor_or_self(model: &Model, a: usize, b: usize) -> bool {
-    let mut x = Some(b);
-    while let Some(i) = x {
-        if i == a {
-            return true;
-        }
-        x = model.bodies()[i].parent;
-    }
-    false
 }
 
 impl Controller {
