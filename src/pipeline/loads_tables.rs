@@ -349,9 +349,8 @@ pub fn joint_angles_table(
             let b = &model.bodies()[i];
             let parent = b.parent.expect("filtered");
             let r = data.world_m_body[parent].rot.transpose() * data.world_m_body[i].rot;
-            let a = r[(0, 2)].atan2(r[(2, 2)]);
-            let bb = (-r[(1, 2)]).clamp(-1.0, 1.0).asin();
-            let cc = r[(1, 0)].atan2(r[(1, 1)]);
+            // Cardan YXZ (flexion, adduction, rotation), as Plug-in Gait.
+            let [a, bb, cc] = crate::spatial::EulerSequence::YXZ.decompose(&r);
             let s = if side == "left" { 1.0 } else { -1.0 };
             frames.push(k as i64);
             times.push(time[k]);
