@@ -36,4 +36,4 @@ pub(crate) use fk::{joint_velocity, placements_only_step, placements_step};
 pub use ik::{IkError, IkReport, IkSettings, IkSolver, IkStatus};
 pub use jacobian::{compute_joint_jacobians, frame_jacobian_world, point_jacobian_world};
 pub use pose_fit::fit_pose;
-pub use track::{FitQuality, IkTrajectory, TrackSettings, track};
+pub use track::{FitQuality, IkTrajectory, MIN_PARALLEL_FRAMES, TrackSettings, track};

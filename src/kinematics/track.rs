@@ -1,12 +1,16 @@
 //! Inverse kinematics over a whole trial, and the fit-quality measures of seed 001
 //! and OpenSim's checklist.
 //!
-//! Each frame is warm-started from the previous solution, extrapolated with the
-//! previous frame-to-frame velocity on the Lie group (`q_k ⊕ (q_k ⊖ q_{k−1})`), which
-//! halves the first Gauss–Newton step on smooth motion. The first frame and frames
+//! Each frame is warm-started from the previous solution, extrapolated on the Lie
+//! group with the previous frame-to-frame velocity (`q_k ⊕ (q_k ⊖ q_{k−1})`, which
+//! halves the first Gauss–Newton step on smooth motion) or to second order, whichever
+//! predicted the previous frame better (second order wins on filtered markers and saves
+//! about a quarter of the IK work there; see `Tracker::extrapolate`). The first frame and frames
 //! after `reinit_after` consecutive unsolved frames (default 1) start from the SVD
 //! segment poses ([`IkSolver::initialize`]). Every frame's status is kept: failed
-//! frames are reported, never silently used.
+//! frames are reported, never silently used. Long trials are split between two
+//! threads, the second half solved from its own initialisation and joined only where
+//! both threads agree (see [`track`]).
 
 use nalgebra::{DVector, Vector3};
 
@@ -20,6 +24,9 @@ pub struct TrackSettings {
     pub extrapolate: bool,
     /// Re-initialise from the markers after this many consecutive unsolved frames.
     pub reinit_after: usize,
+    /// Threads: with 2 or more (and a trial of at least [`MIN_PARALLEL_FRAMES`]
+    /// frames) the second half is solved on its own thread, see [`track`].
+    pub threads: usize,
 }
 
 impl Default for TrackSettings {
@@ -27,9 +34,21 @@ impl Default for TrackSettings {
         TrackSettings {
             extrapolate: true,
             reinit_after: 1,
+            threads: 2,
         }
     }
 }
+
+/// Shortest trial split between two threads (shorter ones are solved serially).
+pub const MIN_PARALLEL_FRAMES: usize = 200;
+/// Frames the second thread solves before the split point, to reach the first
+/// thread's solution from its own initialisation.
+const OVERLAP_FRAMES: usize = 12;
+/// Largest tangent-space difference (rad or m) between the two threads' solutions of
+/// the frame before the split for the halves to be joined: converged solutions of the
+/// same minimum agree to about the step tolerance (1e-6), a different local minimum
+/// differs by orders of magnitude more.
+const JOIN_TOLERANCE: f64 = 1e-4;
 
 /// IK result for a trial.
 #[derive(Debug, Clone)]
@@ -69,6 +88,13 @@ pub struct FitQuality {
 
 /// Solve every frame of `targets` (`n_frames × solver.len()` world positions, m, NaN
 /// for gaps) starting from `q0`.
+///
+/// With `settings.threads ≥ 2` and at least [`MIN_PARALLEL_FRAMES`] frames, a second
+/// thread solves the second half from its own initialisation, starting a few frames
+/// before the split point; the halves are joined only if both threads solved every
+/// frame of that overlap and agree on the frame before the split (to well below the
+/// marker noise's effect, see `JOIN_TOLERANCE`). Otherwise the first thread carries on
+/// through the second half as if serial, so the result never depends on a worse start.
 pub fn track(
     model: &Model,
     solver: &mut IkSolver,
@@ -90,54 +116,185 @@ pub fn track(
         measured: targets.to_vec(),
         n_markers: m,
     };
-    let mut q = q0.clone();
-    let mut prev: Option<DVector<f64>> = None;
-    let mut velocity = DVector::zeros(model.nv());
-    let mut scratch = q0.clone();
-    let mut unsolved = usize::MAX; // force an initialisation on the first frame
-    for k in 0..n {
-        let t = &targets[k * m..(k + 1) * m];
-        if unsolved >= settings.reinit_after {
-            solver.initialize(data, t, &mut q);
-            prev = None;
-        } else if settings.extrapolate {
-            if let Some(p) = &prev {
-                model.difference_into(p, &q, &mut velocity);
-                scratch.copy_from(&q);
-                model.integrate_into(&scratch, &velocity, 1.0, &mut q);
-            }
-        }
-        let r = solver.solve(data, t, &mut q);
-        let ok = matches!(r.status, IkStatus::Converged | IkStatus::IterationLimit);
-        if ok {
-            for (i, p) in solver.predicted().iter().enumerate() {
-                // Zero-weight markers are not fitted: they get no residual (NaN), so
-                // they stay out of the fit statistics, as in OpenSim.
-                if solver.weight(i) > 0.0 && t[i].iter().all(|x| x.is_finite()) {
-                    out.residuals[k * m + i] = p - t[i];
-                }
-            }
-            // The velocity estimate needs the previous frame solved too; after a gap
-            // `out.q.last()` is the pose from before the gap.
-            let prev_solved = k > 0 && out.reports[k - 1].status_ok();
-            match (prev_solved, &mut prev, out.q.last()) {
-                (true, Some(p), Some(last)) => p.copy_from(last),
-                (true, None, Some(last)) => prev = Some(last.clone()),
-                _ => prev = None,
-            }
-            unsolved = 0;
-        } else {
-            // Keep the last good configuration, flag the frame.
-            if let Some(last) = out.q.last() {
-                q.copy_from(last);
-            }
-            prev = None;
-            unsolved = unsolved.saturating_add(1);
-        }
-        out.q.push(q.clone());
-        out.reports.push(r);
+    let mut first = Tracker::new(q0, model.nv());
+    if settings.threads < 2 || n < MIN_PARALLEL_FRAMES {
+        first.run(model, solver, data, targets, 0..n, settings, &mut out);
+        return out;
+    }
+    let mid = n / 2;
+    let start = mid - OVERLAP_FRAMES;
+    let mut second_solver = solver.clone();
+    let mut second_data = data.clone();
+    let mut second = IkTrajectory {
+        q: Vec::with_capacity(n - start),
+        reports: Vec::with_capacity(n - start),
+        residuals: vec![Vector3::repeat(f64::NAN); (n - start) * m],
+        measured: Vec::new(),
+        n_markers: m,
+    };
+    std::thread::scope(|sc| {
+        let handle = sc.spawn(|| {
+            let mut t = Tracker::new(q0, model.nv());
+            t.run(
+                model,
+                &mut second_solver,
+                &mut second_data,
+                &targets[start * m..],
+                0..n - start,
+                settings,
+                &mut second,
+            );
+        });
+        first.run(model, solver, data, targets, 0..mid, settings, &mut out);
+        handle.join().expect("the IK thread does not panic");
+    });
+    let overlap_ok =
+        (start..mid).all(|k| out.reports[k].status_ok() && second.reports[k - start].status_ok());
+    let agree = overlap_ok && {
+        let d = model.difference(&out.q[mid - 1], &second.q[mid - 1 - start]);
+        d.amax() <= JOIN_TOLERANCE
+    };
+    if agree {
+        out.q.extend(second.q.drain(mid - start..));
+        out.reports.extend(second.reports.drain(mid - start..));
+        out.residuals[mid * m..].copy_from_slice(&second.residuals[(mid - start) * m..]);
+    } else {
+        first.run(model, solver, data, targets, mid..n, settings, &mut out);
     }
     out
+}
+
+/// The frame-to-frame state of [`track`]: warm start, velocity estimate, and how many
+/// frames in a row are unsolved.
+struct Tracker {
+    q: DVector<f64>,
+    prev: Option<DVector<f64>>,
+    velocity: DVector<f64>,
+    /// The previous extrapolation's velocity `δ_{k−1}`, valid if `have_last_velocity`.
+    last_velocity: DVector<f64>,
+    have_last_velocity: bool,
+    /// Warm-start predictions of first and second order, and which one is used.
+    pred1: DVector<f64>,
+    pred2: DVector<f64>,
+    second_order: bool,
+    scratch: DVector<f64>,
+    unsolved: usize,
+}
+
+impl Tracker {
+    fn new(q0: &DVector<f64>, nv: usize) -> Self {
+        Tracker {
+            q: q0.clone(),
+            prev: None,
+            velocity: DVector::zeros(nv),
+            last_velocity: DVector::zeros(nv),
+            have_last_velocity: false,
+            pred1: q0.clone(),
+            pred2: q0.clone(),
+            second_order: false,
+            scratch: q0.clone(),
+            // Force an initialisation on the first frame.
+            unsolved: usize::MAX,
+        }
+    }
+
+    /// Solve `frames` of `targets` (frame indices into `targets` and `out`, which
+    /// must already hold the frames before them) and append them to `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        model: &Model,
+        solver: &mut IkSolver,
+        data: &mut Data,
+        targets: &[Vector3<f64>],
+        frames: std::ops::Range<usize>,
+        settings: &TrackSettings,
+        out: &mut IkTrajectory,
+    ) {
+        let m = solver.len();
+        let mut q = std::mem::replace(&mut self.q, DVector::zeros(0));
+        let q = &mut q;
+        for k in frames {
+            let t = &targets[k * m..(k + 1) * m];
+            let mut predicted_both = false;
+            if self.unsolved >= settings.reinit_after {
+                solver.initialize(data, t, q);
+                self.prev = None;
+                self.have_last_velocity = false;
+            } else if settings.extrapolate {
+                predicted_both = self.extrapolate(model, q);
+            }
+            let r = solver.solve(data, t, q);
+            let ok = matches!(r.status, IkStatus::Converged | IkStatus::IterationLimit);
+            if ok && predicted_both {
+                // Keep the order whose prediction landed nearer this frame's solution.
+                model.difference_into(&self.pred1, q, &mut self.velocity);
+                let e1 = self.velocity.norm_squared();
+                model.difference_into(&self.pred2, q, &mut self.velocity);
+                self.second_order = self.velocity.norm_squared() < e1;
+            }
+            if ok {
+                for (i, p) in solver.predicted().iter().enumerate() {
+                    // Zero-weight markers are not fitted: they get no residual (NaN), so
+                    // they stay out of the fit statistics, as in OpenSim.
+                    if solver.weight(i) > 0.0 && t[i].iter().all(|x| x.is_finite()) {
+                        out.residuals[k * m + i] = p - t[i];
+                    }
+                }
+                // The velocity estimate needs the previous frame solved too; after a gap
+                // `out.q.last()` is the pose from before the gap.
+                let prev_solved = k > 0 && out.reports[k - 1].status_ok();
+                match (prev_solved, &mut self.prev, out.q.last()) {
+                    (true, Some(p), Some(last)) => p.copy_from(last),
+                    (true, None, Some(last)) => self.prev = Some(last.clone()),
+                    _ => self.prev = None,
+                }
+                self.unsolved = 0;
+            } else {
+                // Keep the last good configuration, flag the frame.
+                if let Some(last) = out.q.last() {
+                    q.copy_from(last);
+                }
+                self.prev = None;
+                self.unsolved = self.unsolved.saturating_add(1);
+            }
+            out.q.push(q.clone());
+            out.reports.push(r);
+        }
+        self.q = std::mem::replace(q, DVector::zeros(0));
+    }
+
+    /// Move the warm start `q` (the last solution) ahead by one frame: first order
+    /// `q_k ⊕ δ_k` with `δ_k = q_k ⊖ q_{k−1}`, or second order `q_k ⊕ (2δ_k − δ_{k−1})`
+    /// (the two tangents live at neighbouring frames; the mismatch is of higher order and
+    /// only affects the warm start). The second order predicts smooth (filtered) marker
+    /// data better, the first order raw noisy data (it amplifies the noise less), so
+    /// both are formed and the one that was nearer on the previous frame is used.
+    /// Returns whether both were formed.
+    fn extrapolate(&mut self, model: &Model, q: &mut DVector<f64>) -> bool {
+        let Some(p) = &self.prev else {
+            self.have_last_velocity = false;
+            return false;
+        };
+        model.difference_into(p, q, &mut self.velocity);
+        self.scratch.copy_from(q);
+        model.integrate_into(&self.scratch, &self.velocity, 1.0, &mut self.pred1);
+        let both = self.have_last_velocity;
+        if both {
+            self.last_velocity.axpy(2.0, &self.velocity, -1.0);
+            model.integrate_into(&self.scratch, &self.last_velocity, 1.0, &mut self.pred2);
+            q.copy_from(if self.second_order {
+                &self.pred2
+            } else {
+                &self.pred1
+            });
+        } else {
+            q.copy_from(&self.pred1);
+        }
+        self.last_velocity.copy_from(&self.velocity);
+        self.have_last_velocity = true;
+        both
+    }
 }
 
 impl IkTrajectory {

@@ -11,12 +11,17 @@
 //! GCV: `V(α) = n · RSS / tr(I − A)²` with `tr(I − A) = α tr((R + αQᵀQ)⁻¹ QᵀQ)`; the
 //! needed band of the inverse comes from the LDLᵀ factors by the Hutchinson–de Hoog
 //! (1985) recursion, so each evaluation is O(n). `V` is minimised over `log α` by a
-//! grid scan followed by golden-section refinement.
+//! grid scan followed by Brent's method.
 //!
 //! Frequency response in the interior (infinite grid), `ω` in rad/sample:
 //! `H(ω) = 1 / (1 + α (2 − 2cos ω)² / ((4 + 2cos ω)/6))` ≈ `1 / (1 + α ω⁴)`: the
 //! amplitude response of a zero-phase 2nd-order Butterworth applied forward and
 //! backward (gain 0.5 at its cut-off). [`SplineSmoothing::Cutoff`] uses this exactly.
+
+use std::cell::RefCell;
+
+use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
+use argmin::solver::brent::BrentOpt;
 
 use super::{FilterReport, SignalError, check_fs, finite_runs};
 
@@ -104,8 +109,11 @@ pub struct SmoothingSpline {
 const LOG_ALPHA_MIN: f64 = -6.0;
 const LOG_ALPHA_MAX: f64 = 14.0;
 const LOG_ALPHA_STEP: f64 = 1.0;
-/// Width (log10 α) at which the golden-section refinement stops.
-const LOG_ALPHA_TOL: f64 = 1e-6;
+/// Absolute tolerance (log10 α) of the Brent refinement: λ to ≈ 0.002 %, far below
+/// where the GCV curve is flat.
+const LOG_ALPHA_TOL: f64 = 1e-5;
+/// Brent iterations allowed (it converges superlinearly in ≈ 8–12 on GCV curves).
+const BRENT_MAX_ITERS: u64 = 40;
 
 impl SmoothingSpline {
     /// A spline smoother for signals sampled at `fs` Hz.
@@ -274,7 +282,10 @@ impl SmoothingSpline {
         self.rows.resize(m, [0.0; 4]);
     }
 
-    /// Minimise GCV over log10 α: grid, then golden section around the best grid point.
+    /// Minimise GCV over log10 α: a coarse grid (the GCV curve can have a spurious
+    /// local minimum near interpolation, so the global bracket comes from the grid), then
+    /// Brent's method (`argmin`'s `BrentOpt`: parabolic steps with a golden-section
+    /// fallback) inside the two grid intervals around the best grid point.
     fn gcv_search(&mut self, x: &[f64]) -> f64 {
         let steps = ((LOG_ALPHA_MAX - LOG_ALPHA_MIN) / LOG_ALPHA_STEP).round() as usize;
         let (mut best_k, mut best_v) = (0usize, f64::INFINITY);
@@ -286,38 +297,25 @@ impl SmoothingSpline {
                 best_k = k;
             }
         }
-        let lo_k = best_k.saturating_sub(1);
-        let hi_k = (best_k + 1).min(steps);
-        let (mut a, mut b) = (
-            LOG_ALPHA_MIN + lo_k as f64 * LOG_ALPHA_STEP,
-            LOG_ALPHA_MIN + hi_k as f64 * LOG_ALPHA_STEP,
-        );
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        let mut c = b - phi * (b - a);
-        let mut d = a + phi * (b - a);
-        let mut fc = self.v(x, 10f64.powf(c));
-        let mut fd = self.v(x, 10f64.powf(d));
-        while b - a > LOG_ALPHA_TOL {
-            if fc < fd {
-                b = d;
-                d = c;
-                fd = fc;
-                c = b - phi * (b - a);
-                fc = self.v(x, 10f64.powf(c));
-            } else {
-                a = c;
-                c = d;
-                fc = fd;
-                d = a + phi * (b - a);
-                fd = self.v(x, 10f64.powf(d));
-            }
-        }
-        let la = 0.5 * (a + b);
         let best_grid = LOG_ALPHA_MIN + best_k as f64 * LOG_ALPHA_STEP;
-        if self.v(x, 10f64.powf(la)) <= best_v {
-            10f64.powf(la)
-        } else {
-            10f64.powf(best_grid)
+        let a = LOG_ALPHA_MIN + best_k.saturating_sub(1) as f64 * LOG_ALPHA_STEP;
+        let b = LOG_ALPHA_MIN + (best_k + 1).min(steps) as f64 * LOG_ALPHA_STEP;
+        let cost = GcvCost {
+            spline: RefCell::new(self),
+            y: x,
+        };
+        let brent = BrentOpt::new(a, b).set_tolerance(0.0, LOG_ALPHA_TOL);
+        let found = Executor::new(cost, brent)
+            .configure(|s| s.max_iters(BRENT_MAX_ITERS))
+            .run()
+            .ok()
+            .and_then(|r| {
+                let st = r.state();
+                Some((st.get_best_param().copied()?, st.get_best_cost()))
+            });
+        match found {
+            Some((la, v)) if v.is_finite() && v <= best_v => 10f64.powf(la),
+            _ => 10f64.powf(best_grid),
         }
     }
 
@@ -486,6 +484,21 @@ impl SmoothingSpline {
         rss += r0 * r0;
         let tr_ia = alpha * tr;
         n as f64 * rss / (tr_ia * tr_ia)
+    }
+}
+
+/// The GCV score of one series as a function of log10 α, for `argmin`'s Brent
+/// search (its cost takes `&self`; the spline's work buffers need `&mut`).
+struct GcvCost<'a, 'y> {
+    spline: RefCell<&'a mut SmoothingSpline>,
+    y: &'y [f64],
+}
+
+impl CostFunction for GcvCost<'_, '_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, log_alpha: &f64) -> Result<f64, ArgminError> {
+        Ok(self.spline.borrow_mut().v(self.y, 10f64.powf(*log_alpha)))
     }
 }
 

@@ -334,6 +334,68 @@ fn tracking_a_trial_reports_quality_and_survives_gaps() {
 }
 
 #[test]
+fn two_thread_tracking_equals_the_serial_solve() {
+    use biodyn::kinematics::{MIN_PARALLEL_FRAMES, TrackSettings, track};
+    let model = builtin::sts13(&Subject::default()).unwrap();
+    let names = markers(&model);
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut solver = IkSolver::new(&model, &refs, None, IkSettings::default()).unwrap();
+    let mut data = Data::new(&model);
+    let n = 2 * MIN_PARALLEL_FRAMES;
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut targets = Vec::new();
+    for k in 0..n {
+        let q = sts_pose(&model, 0.5 - 0.5 * (6.0 * k as f64 / n as f64).cos());
+        for p in targets_at(&model, &mut data, &q, &names) {
+            // ±2.6 mm uniform (1.5 mm RMS) marker noise: converged solves are not exact.
+            targets.push(p + Vector3::from_fn(|_, _| rng.random_range(-2.6e-3..2.6e-3)));
+        }
+    }
+    let m = names.len();
+    let solve = |targets: &[Vector3<f64>], threads: usize, solver: &mut IkSolver| {
+        let mut data = Data::new(&model);
+        let s = TrackSettings {
+            threads,
+            ..TrackSettings::default()
+        };
+        track(&model, solver, &mut data, targets, &model.neutral(), &s)
+    };
+    let check = |targets: &[Vector3<f64>], solver: &mut IkSolver, exact: bool| {
+        let serial = solve(targets, 1, solver);
+        let split = solve(targets, 2, solver);
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            assert_eq!(
+                serial.reports[k].status, split.reports[k].status,
+                "frame {k}"
+            );
+            if serial.reports[k].status_ok() {
+                worst = worst.max(model.difference(&serial.q[k], &split.q[k]).amax());
+            }
+        }
+        for (a, b) in serial.residuals.iter().zip(&split.residuals) {
+            assert_eq!(a.x.is_nan(), b.x.is_nan());
+        }
+        eprintln!("two-thread vs serial IK: largest difference {worst:e} (exact: {exact})");
+        if exact {
+            assert_eq!(serial.q, split.q);
+        } else {
+            // Both converge to the same minimum: they differ by the solve tolerance.
+            assert!(worst < 1e-5, "{worst:e}");
+        }
+    };
+    check(&targets, &mut solver, false);
+    // Every marker lost in the frames before the split: the second thread cannot be
+    // checked against the first there, so the first carries on alone (identical).
+    for k in n / 2 - 5..n / 2 {
+        for i in 0..m {
+            targets[k * m + i] = Vector3::repeat(f64::NAN);
+        }
+    }
+    check(&targets, &mut solver, true);
+}
+
+#[test]
 fn euler_views_round_trip_for_every_sequence() {
     use biodyn::kinematics::EulerSequence::*;
     let mut rng = StdRng::seed_from_u64(11);
