@@ -2,7 +2,8 @@
 //! intention gains `k₁, c₁, k₂, c₂, τ` to the measured trials of one condition (the
 //! scenario's base motion, bounds from its `[identify]`), and write the table in the
 //! structure of seed 000 Tables 3–4 (`identify.csv`, `identify.parquet`: one row per
-//! parameter with the value, its 95 % interval and whether it is poorly determined).
+//! parameter with the value, its 95 % profile-likelihood and Wald intervals and whether
+//! it is poorly determined).
 //! Trials are TRC files with the model's marker names in the base (seat) frame, sampled
 //! at the scenario's output rate from t = 0 (as `biodyn sim` writes them).
 
@@ -87,6 +88,14 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
             Column::F64(fit.ci95.iter().map(|c| c[1]).collect()),
         )
         .push(
+            "wald95_low",
+            Column::F64(fit.wald95.iter().map(|c| c[0]).collect()),
+        )
+        .push(
+            "wald95_high",
+            Column::F64(fit.wald95.iter().map(|c| c[1]).collect()),
+        )
+        .push(
             "poorly_determined",
             Column::Str(
                 fit.poorly_determined
@@ -99,14 +108,16 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     t.write_csv(&out.join("identify.csv"))?;
     t.write_parquet(&out.join("identify.parquet"))?;
-    println!("parameter        value   95 % interval");
+    println!("parameter        value   95 % profile likelihood   95 % Wald (linearised)");
     for i in 0..5 {
         println!(
-            "{:>9} {:12.4}   [{:.4}, {:.4}]{}",
+            "{:>9} {:12.4}   [{:.4}, {:.4}]   [{:.4}, {:.4}]{}",
             PARAMS[i],
             fit.params[i],
             fit.ci95[i][0],
             fit.ci95[i][1],
+            fit.wald95[i][0],
+            fit.wald95[i][1],
             if fit.poorly_determined[i] {
                 "  poorly determined"
             } else {
@@ -115,8 +126,10 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
         );
     }
     println!(
-        "eq. 16 cost {:.4e} m², RMS {:.3} mm, {} evaluations over {} trial(s)",
+        "eq. 16 cost {:.4e} m² (Nelder–Mead {:.4e}, then {} Levenberg–Marquardt iterations), RMS {:.3} mm, {} evaluations over {} trial(s)",
         fit.cost,
+        fit.nm_cost,
+        fit.lm_iterations,
         fit.rms_m * 1e3,
         fit.evaluations,
         trials.len()

@@ -3,22 +3,32 @@
 //!
 //! Tour: [`identify`] minimises eq. 16, `Q = Σ_trials Σ_samples Σ_markers |x_meas − x_sim|²`
 //! (the seed sums the squared differences of the tops of head, spine and pelvis; here
-//! the model's marker frames, all coordinates), with argmin's Nelder–Mead from several
-//! starts. Parameters are searched in bounded coordinates `p = lo·(hi/lo)^{σ(x)}`
-//! (`σ` the logistic), so every trial simulation stays inside the scenario's bounds.
-//! Trials are simulated in parallel (`std::thread::scope`), one per thread. The
-//! uncertainty of each parameter is the linearised (Gauss–Newton, Wald) interval in
-//! log-parameter space: `cov = s²(JᵀJ)⁻¹`, `s² = Q/(N − 5)`, `J` by central
-//! differences — not a profile likelihood or a bootstrap. A parameter whose 95 %
-//! interval spans more than a factor 1.5 either way is reported as poorly determined.
-//! No I/O.
+//! the model's marker frames, all coordinates) in three stages:
+//! 1. argmin's Nelder–Mead from several deterministic starts, in bounded coordinates
+//!    `p = lo·(hi/lo)^{σ(x)}` (`σ` the logistic), so every trial simulation stays inside
+//!    the scenario's bounds;
+//! 2. a Levenberg–Marquardt polish ([`super::fit`]) of the best point on the residual
+//!    vector in log-parameters `ln p` (central differences), which converges where the
+//!    simplex crawls along the k₁–c₁–τ valley;
+//! 3. the uncertainty: the linearised (Wald) interval `cov = s²(JᵀJ)⁻¹` in log space
+//!    (`s² = Q/(N − 5)`, the noise variance), and — the interval — the profile
+//!    likelihood: for each parameter the cost minimised over the other four at fixed
+//!    values, the 95 % interval where it rises by `χ²₁(0.95)·s² = 3.841·s²` above the
+//!    optimum (found by secant steps on `√ΔQ`, linear in the offset near the optimum).
+//!    A profile that stays below the threshold up to a bound leaves the parameter
+//!    undetermined on that side.
+//!
+//! Trials are simulated in parallel (`std::thread::scope`), one per thread; with
+//! `[identify] dt_s` the simulations use fixed-step RK4 (a cost smooth in the
+//! parameters, needed by finite differences). No I/O.
 
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use nalgebra::{DMatrix, DVector, Vector3};
 
+use super::fit::{LmOptions, jacobian, levenberg_marquardt};
 use super::scenario::{Built, Scenario};
-use super::{SimError, simulate};
+use super::{Integrator, SimError, simulate};
 use crate::kinematics::{forward_kinematics, frame_position_world};
 use crate::model::{Data, FrameKind};
 
@@ -41,10 +51,17 @@ pub struct Trial {
 pub struct Identified {
     /// Best parameters (k₁ N/m, c₁ N·s/m, k₂ N·m/rad, c₂ N·m·s/rad, τ s).
     pub params: [f64; 5],
-    /// 95 % interval of each parameter (linearised, log space).
+    /// 95 % profile-likelihood interval of each parameter (the Wald one when profiles
+    /// are off); an end at a bound = undetermined on that side.
     pub ci95: [[f64; 2]; 5],
-    /// Whether the interval spans more than a factor 1.5 either way.
+    /// 95 % linearised (Wald, log space) interval.
+    pub wald95: [[f64; 2]; 5],
+    /// Whether `ci95` reaches a bound or spans more than a factor 1.5 either way.
     pub poorly_determined: [bool; 5],
+    /// Cost of the best Nelder–Mead point (before the polish, m²).
+    pub nm_cost: f64,
+    /// Levenberg–Marquardt iterations of the polish.
+    pub lm_iterations: usize,
     /// Eq. 16 at the optimum (m²) and the RMS error per marker coordinate (m).
     pub cost: f64,
     pub rms_m: f64,
@@ -61,6 +78,17 @@ pub fn simulate_markers(
     gains: [f64; 5],
     out: &mut Vec<Vector3<f64>>,
 ) -> Result<(), SimError> {
+    simulate_markers_with(scenario, built, &built.options, gains, out)
+}
+
+/// [`simulate_markers`] with other simulation options (span, rate, integrator).
+pub fn simulate_markers_with(
+    scenario: &Scenario,
+    built: &Built,
+    options: &super::SimOptions,
+    gains: [f64; 5],
+    out: &mut Vec<Vector3<f64>>,
+) -> Result<(), SimError> {
     let spec = scenario
         .controller
         .as_ref()
@@ -74,14 +102,7 @@ pub fn simulate_markers(
     let mut sim = built.sim.clone();
     sim.set_controller(Some(ctrl))?;
     let mut sd = sim.new_data();
-    let tr = simulate(
-        &sim,
-        &mut sd,
-        &built.q0,
-        &built.v0,
-        &built.options,
-        &mut |_| {},
-    )?;
+    let tr = simulate(&sim, &mut sd, &built.q0, &built.v0, options, &mut |_| {})?;
     let markers = model.frames_of_kind(FrameKind::Marker);
     let mut data = Data::new(model);
     out.clear();
@@ -100,6 +121,7 @@ struct Problem<'a> {
     scenario: &'a Scenario,
     trials: &'a [Trial],
     bounds: [[f64; 2]; 5],
+    options: Vec<super::SimOptions>,
     evaluations: std::sync::atomic::AtomicUsize,
 }
 
@@ -121,10 +143,11 @@ impl Problem<'_> {
             let hs: Vec<_> = self
                 .trials
                 .iter()
-                .map(|tr| {
+                .zip(&self.options)
+                .map(|(tr, opts)| {
                     s.spawn(move || {
                         let mut sim = Vec::new();
-                        simulate_markers(self.scenario, &tr.built, p, &mut sim).ok()?;
+                        simulate_markers_with(self.scenario, &tr.built, opts, p, &mut sim).ok()?;
                         let mut r = Vec::with_capacity(3 * sim.len());
                         for (a, b) in tr.markers.iter().zip(&sim) {
                             if a.iter().all(|x| x.is_finite()) {
@@ -161,6 +184,16 @@ impl CostFunction for Cost<'_, '_> {
     }
 }
 
+/// `χ²₁` 95 % quantile: the profile threshold in units of the noise variance.
+const CHI2_1_95: f64 = 3.841_458_820_694_124;
+
+fn bad_id(message: String) -> SimError {
+    SimError::BadParameter {
+        what: "identification".into(),
+        message,
+    }
+}
+
 /// Fit the intention gains of `scenario` (bounds from its `[identify]`) to `trials`.
 pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, SimError> {
     let spec = scenario
@@ -181,18 +214,36 @@ pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, Sim
             });
         }
     }
-    if trials.is_empty() || spec.starts == 0 {
-        return Err(SimError::BadParameter {
-            what: "identification".into(),
-            message: "needs at least one trial and one start".into(),
-        });
+    if let Some(dt) = spec.dt_s {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(SimError::Scenario {
+                origin: scenario.name.clone(),
+                key: "identify.dt_s".into(),
+                message: format!("must be > 0 (got {dt})"),
+            });
+        }
     }
+    if trials.is_empty() || spec.starts == 0 {
+        return Err(bad_id("needs at least one trial and one start".into()));
+    }
+    let options = trials
+        .iter()
+        .map(|t| {
+            let mut o = t.built.options;
+            if let Some(dt) = spec.dt_s {
+                o.integrator = Integrator::Rk4 { dt };
+            }
+            o
+        })
+        .collect();
     let problem = Problem {
         scenario,
         trials,
         bounds,
+        options,
         evaluations: 0.into(),
     };
+    // 1. Nelder–Mead from spread starts.
     let (mut best_x, mut best) = (DVector::zeros(5), f64::INFINITY);
     let mut start_costs = Vec::with_capacity(spec.starts);
     for s in 0..spec.starts {
@@ -208,19 +259,17 @@ pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, Sim
             v[i] += 0.8;
             simplex.push(v);
         }
+        let nm_err = |e: ArgminError| SimError::BadParameter {
+            what: "nelder-mead".into(),
+            message: e.to_string(),
+        };
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(1e-10)
-            .map_err(|e| SimError::BadParameter {
-                what: "nelder-mead".into(),
-                message: e.to_string(),
-            })?;
+            .map_err(nm_err)?;
         let res = Executor::new(Cost(&problem), solver)
             .configure(|st| st.max_iters(spec.max_iters))
             .run()
-            .map_err(|e| SimError::BadParameter {
-                what: "nelder-mead".into(),
-                message: e.to_string(),
-            })?;
+            .map_err(nm_err)?;
         let st = res.state();
         let c = st.get_best_cost();
         start_costs.push(c);
@@ -229,53 +278,146 @@ pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, Sim
             best_x = st.get_best_param().cloned().unwrap_or(x0);
         }
     }
-    let params = to_params(&bounds, &best_x);
-    let r0 = problem
-        .residuals(params)
-        .ok_or_else(|| SimError::BadParameter {
-            what: "identification".into(),
-            message: "the best parameters blow the simulation up".into(),
-        })?;
+    // 2. Levenberg–Marquardt polish in log-parameters.
+    let lo: Vec<f64> = bounds.iter().map(|b| b[0].ln()).collect();
+    let hi: Vec<f64> = bounds.iter().map(|b| b[1].ln()).collect();
+    let resid = |x: &[f64]| problem.residuals(std::array::from_fn(|i| x[i].exp()));
+    let x_nm: Vec<f64> = to_params(&bounds, &best_x).iter().map(|p| p.ln()).collect();
+    let polish = LmOptions {
+        max_iters: spec.polish_iters,
+        fd_step: 1e-4,
+        central: true,
+        rel_tol: 1e-7,
+    };
+    let all = [0, 1, 2, 3, 4];
+    let fit = levenberg_marquardt(&resid, &x_nm, &all, &lo, &hi, &polish)
+        .ok_or_else(|| bad_id("the best parameters blow the simulation up".into()))?;
+    let (x, r0, cost) = (fit.x, fit.r, fit.cost);
+    let params: [f64; 5] = std::array::from_fn(|i| x[i].exp());
     let n = r0.len();
-    // Jacobian in log-parameters by central differences (step 1e-3).
-    let mut jac = DMatrix::zeros(n, 5);
-    for i in 0..5 {
-        let h: f64 = 1e-3;
-        let (mut pp, mut pm) = (params, params);
-        pp[i] *= h.exp();
-        pm[i] *= (-h).exp();
-        let (rp, rm) = match (problem.residuals(pp), problem.residuals(pm)) {
-            (Some(a), Some(b)) => (a, b),
-            _ => continue,
-        };
-        for k in 0..n.min(rp.len()).min(rm.len()) {
-            jac[(k, i)] = (rp[k] - rm[k]) / (2.0 * h);
-        }
-    }
-    let cost: f64 = r0.iter().map(|e| e * e).sum();
     let s2 = cost / (n.saturating_sub(5)).max(1) as f64;
+    // 3a. Wald intervals from the Jacobian at the optimum (log space).
+    let mut evals = 0;
+    let jac = jacobian(&resid, &x, &r0, &all, &lo, &hi, 1e-4, true, &mut evals)
+        .unwrap_or_else(|| DMatrix::zeros(n, 5));
     let jtj = jac.transpose() * &jac;
     let cov = jtj
         .clone()
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(5, 5, f64::INFINITY));
-    let mut ci95 = [[0.0; 2]; 5];
+    let mut wald95 = [[0.0; 2]; 5];
+    let mut half = [0.0; 5];
+    for i in 0..5 {
+        let w = 1.96 * (s2 * cov[(i, i)]).max(0.0).sqrt();
+        half[i] = w;
+        wald95[i] = [params[i] * (-w).exp(), params[i] * w.exp()];
+    }
+    // 3b. Profile likelihood.
+    let thr = CHI2_1_95 * s2;
+    let mut ci95 = wald95;
+    let mut at_bound = [false; 5];
+    if spec.profile {
+        for i in 0..5 {
+            for (side, sign) in [(0usize, -1.0f64), (1, 1.0)] {
+                let room = if sign > 0.0 {
+                    hi[i] - x[i]
+                } else {
+                    x[i] - lo[i]
+                };
+                let (end, open) = profile_end(
+                    &resid, &x, &jtj, i, sign, room, half[i], cost, thr, &lo, &hi,
+                );
+                ci95[i][side] = end.exp();
+                at_bound[i] |= open;
+            }
+        }
+    }
     let mut poorly = [false; 5];
     for i in 0..5 {
-        let sd = (s2 * cov[(i, i)]).max(0.0).sqrt();
-        let w = 1.96 * sd;
-        ci95[i] = [params[i] * (-w).exp(), params[i] * w.exp()];
-        poorly[i] = !(w < 1.5f64.ln());
+        let span = (ci95[i][1] / params[i]).max(params[i] / ci95[i][0]);
+        poorly[i] = at_bound[i] || !(span < 1.5);
     }
     Ok(Identified {
         params,
         ci95,
+        wald95,
         poorly_determined: poorly,
         cost,
         rms_m: (cost / (n as f64).max(1.0)).sqrt(),
         start_costs,
+        nm_cost: best,
+        lm_iterations: fit.iterations,
         evaluations: problem
             .evaluations
             .load(std::sync::atomic::Ordering::Relaxed),
     })
+}
+
+/// One end of parameter `i`'s profile-likelihood interval (log space) on the side
+/// `sign`: the offset `d` where `ΔQ(d) = min_{others} Q − Q̂` reaches `thr`, by secant
+/// steps on `√ΔQ` from the Wald half-width. The others start at their linearised
+/// conditional optimum `−(J_oᵀJ_o)⁻¹J_oᵀJ_i·d` and are re-optimised by a short LM.
+/// Returns the end and whether it is the bound (undetermined on that side).
+#[allow(clippy::too_many_arguments)]
+fn profile_end(
+    resid: &super::fit::Residuals,
+    x: &[f64],
+    jtj: &DMatrix<f64>,
+    i: usize,
+    sign: f64,
+    room: f64,
+    wald_half: f64,
+    cost: f64,
+    thr: f64,
+    lo: &[f64],
+    hi: &[f64],
+) -> (f64, bool) {
+    let others: Vec<usize> = (0..5).filter(|&k| k != i).collect();
+    let a_oo = DMatrix::from_fn(4, 4, |r, c| jtj[(others[r], others[c])]);
+    let a_oi = DVector::from_fn(4, |r, _| jtj[(others[r], i)]);
+    let slope = a_oo
+        .cholesky()
+        .map(|ch| -ch.solve(&a_oi))
+        .unwrap_or_else(|| DVector::zeros(4));
+    let opts = LmOptions {
+        max_iters: 3,
+        fd_step: 1e-4,
+        central: false,
+        rel_tol: 1e-4,
+    };
+    let target = thr.sqrt();
+    let mut d = if wald_half.is_finite() {
+        wald_half.clamp(0.01, 1.5)
+    } else {
+        1.5
+    }
+    .min(room);
+    let (mut d_prev, mut g_prev) = (0.0, 0.0);
+    for _ in 0..4 {
+        let mut x0 = x.to_vec();
+        x0[i] += sign * d;
+        for (r, &k) in others.iter().enumerate() {
+            x0[k] += slope[r] * sign * d;
+        }
+        let g = match levenberg_marquardt(resid, &x0, &others, lo, hi, &opts) {
+            Some(p) => (p.cost - cost).max(0.0).sqrt(),
+            // A blown-up simulation: far outside the interval.
+            None => f64::INFINITY,
+        };
+        if g < target && d >= room - 1e-12 {
+            return (x[i] + sign * room, true);
+        }
+        if (g / target - 1.0).abs() < 0.05 {
+            break;
+        }
+        // Secant on g(d) through the last two points (g(0) = 0 first).
+        let next = if g.is_finite() && g > g_prev {
+            d_prev + (target - g_prev) * (d - d_prev) / (g - g_prev)
+        } else {
+            0.5 * (d + d_prev)
+        };
+        (d_prev, g_prev) = if g < target { (d, g) } else { (d_prev, g_prev) };
+        d = next.clamp(0.2 * d, 5.0 * d).min(room);
+    }
+    (x[i] + sign * d, false)
 }

@@ -33,6 +33,7 @@
 pub mod base;
 pub mod control;
 pub mod energy;
+pub mod fit;
 pub mod forces;
 pub mod identify;
 pub mod integrate;

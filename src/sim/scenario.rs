@@ -285,6 +285,22 @@ pub struct IdentifySpec {
     pub starts: usize,
     #[serde(default = "iters")]
     pub max_iters: u64,
+    /// Fixed RK4 step (s) the identification simulates with instead of `[sim]`'s
+    /// integrator (a cost smooth in the parameters); `None` = `[sim]`'s.
+    pub dt_s: Option<f64>,
+    /// Levenberg–Marquardt iterations polishing the best Nelder–Mead point.
+    #[serde(default = "polish_iters")]
+    pub polish_iters: usize,
+    /// Profile-likelihood 95 % intervals (re-optimising the other parameters).
+    #[serde(default = "yes")]
+    pub profile: bool,
+}
+
+fn polish_iters() -> usize {
+    30
+}
+fn yes() -> bool {
+    true
 }
 
 fn starts() -> usize {
