@@ -379,11 +379,14 @@ fn profile_end(
         .cholesky()
         .map(|ch| -ch.solve(&a_oi))
         .unwrap_or_else(|| DVector::zeros(4));
+    // The threshold is 3.8·Q̂/N (≈ 3e-4·Q̂ for three 5 s trials): the re-optimisation
+    // must converge far below that, or the profile is too high and the interval too
+    // narrow.
     let opts = LmOptions {
-        max_iters: 3,
+        max_iters: 4,
         fd_step: 1e-4,
         central: false,
-        rel_tol: 1e-4,
+        rel_tol: 1e-8,
     };
     let target = thr.sqrt();
     let mut d = if wald_half.is_finite() {
@@ -408,6 +411,8 @@ fn profile_end(
             return (x[i] + sign * room, true);
         }
         if (g / target - 1.0).abs() < 0.05 {
+            // Close: the last linear step of g(d) ∝ d.
+            d = (d * target / g).min(room);
             break;
         }
         // Secant on g(d) through the last two points (g(0) = 0 first).

@@ -848,14 +848,21 @@ fn seed000_run(text: &str, origin: &str) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (tr.t, tilt, ax)
 }
 
-/// Seed 000's four conditions (subjects A and B at 1.2 and 0.8 m/s², Tables 3–4 trial 1 gains):
-/// settled on the seat before the onset; during the acceleration the pelvis tilts in the
-/// direction of the inertial load (backward), less than the apparent vertical leans
-/// (`atan(a/g)`: a body leaning further would topple); after the release it returns toward
-/// the target (mean of the last second within 30 % of the peak). With the same gains the response scales with the input (small-deflection
-/// linearity): peak(1.2)/peak(0.8) = 1.5 within 15 %.
+/// Seed 000's four conditions (subjects A and B at 1.2 and 0.8 m/s², Tables 3–4 trial 1 gains),
+/// the response shape (pelvis tilt, positive = backward): settled on the seat before the onset;
+/// during the acceleration the pelvis tilts in the direction of the inertial load (backward),
+/// peaking 0.3–0.7 s after the onset, less than the apparent vertical leans (`atan(a/g)`: a
+/// body leaning further would topple), never forward by more than half that peak; when the
+/// acceleration ends the pelvis inclines forward (a rebound, its extreme within 0.5 s of the
+/// end) and then returns toward the target (mean of the last second within 30 % of the peak).
+/// The seed's "the pelvis inclines forward due to the acceleration and then returns to the
+/// target posture" matches the rebound; its Fig. 6 axes are not in the text (docs/methods/sim.md,
+/// "The response vs the seed"). Measured peaks 0.027 / 0.018 / 0.041 / 0.020 rad at 0.43 /
+/// 0.38 / 0.55 / 0.43 s after the onset, rebounds −0.007 / −0.003 / −0.028 / −0.007 rad.
+/// With the same gains the response scales with the input (small-deflection linearity):
+/// peak(1.2)/peak(0.8) = 1.5 within 15 %.
 #[test]
-fn seed000_occupant_leans_with_the_load_and_returns_to_the_target() {
+fn seed000_occupant_leans_with_the_load_rebounds_forward_and_returns_to_the_target() {
     let mut peaks = Vec::new();
     for name in ["A_1.2", "A_0.8", "B_1.2", "B_0.8"] {
         let path = format!("scenarios/seed000_{name}.toml");
@@ -869,34 +876,43 @@ fn seed000_occupant_leans_with_the_load_and_returns_to_the_target() {
             "{name}: not settled before the onset: {}",
             tilt[k_on - 1]
         );
-        let peak = tilt[k_on..=k_off]
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        let trough = tilt[k_on..=k_off]
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        let argext = |r: std::ops::RangeInclusive<usize>, sign: f64| {
+            r.max_by(|&i, &j| (sign * tilt[i]).total_cmp(&(sign * tilt[j])))
+                .unwrap()
+        };
+        let k_peak = argext(k_on..=k_off, 1.0);
+        let (peak, t_peak) = (tilt[k_peak], t[k_peak] - t[k_on - 1]);
+        let trough = tilt[argext(k_on..=k_off, -1.0)];
         let lean = (a_max / 9.81).atan();
         assert!(
             peak > 0.0 && peak < lean,
             "{name}: peak tilt {peak} (apparent vertical {lean})"
         );
         assert!(
+            (0.3..0.7).contains(&t_peak),
+            "{name}: peak {t_peak} s after the onset"
+        );
+        assert!(
             trough > -0.5 * peak,
             "{name}: tilts forward against the load: {trough}"
+        );
+        // The forward rebound once the acceleration has ended.
+        let k_reb = argext(k_off..=(k_off + 100).min(t.len() - 1), -1.0);
+        let (rebound, t_reb) = (tilt[k_reb], t[k_reb] - t[k_off]);
+        assert!(
+            rebound < -0.1 * peak && t_reb < 0.5,
+            "{name}: no forward rebound after the release: {rebound} at {t_reb} s"
         );
         // After the release the lagged controller may still swing about the target:
         // the mean over the last second is what has returned.
         let tail = &tilt[tilt.len() - 100..];
         let mean = tail.iter().sum::<f64>() / tail.len() as f64;
-        let swing = tail.iter().map(|x| x.abs()).fold(0.0, f64::max);
         assert!(
             mean.abs() < 0.3 * peak,
             "{name}: no return toward the target: mean {mean} vs peak {peak}"
         );
         eprintln!(
-            "{name}: peak {peak:.4} rad, trough {trough:.4}, last 1 s mean {mean:.4}, |max| {swing:.4}"
+            "{name}: peak {peak:.4} rad {t_peak:.2} s after the onset, rebound {rebound:.4} rad {t_reb:.2} s after the end, last 1 s mean {mean:.4}"
         );
         peaks.push(peak);
     }
