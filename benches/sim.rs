@@ -14,12 +14,19 @@
 //!   `ode_solvers` integrates only vectors, so it runs on the chart `(δ, v)` of
 //!   `biodyn::sim::lie`, re-anchored `q ← q ⊕ δ` every 10 ms (a fresh solver per
 //!   interval); biodyn's own integrator re-anchors every step.
+//! * `seed000/identify_3x5s` — the identification benchmark: k₁, c₁, k₂, c₂, τ of
+//!   seed 000 fitted (`biodyn::sim::identify`, the shipped `[identify]` search without the
+//!   profile intervals) to three synthetic 5 s trials of subject A (1.15, 1.2, 1.25 m/s²,
+//!   1 mm marker noise). One run with the profile intervals is timed and printed first.
+//!   Filter: `cargo bench -p biodyn-benches --bench sim -- seed000`.
 
 use std::cell::RefCell;
 use std::hint::black_box;
 
 use biodyn::model::{Model, builtin};
+use biodyn::sim::identify::{Trial, identify, simulate_markers};
 use biodyn::sim::lie::chart_rate;
+use biodyn::sim::scenario::Scenario;
 use biodyn::sim::{
     BaseMotion, BaseProfile, Integrator, JointLaw, SimData, SimModel, SimOptions, energy, simulate,
 };
@@ -249,5 +256,71 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// Three synthetic 5 s trials of seed 000 subject A (the integration test's set-up) and
+/// the scenario they are fitted with.
+fn seed000_trials(profile: bool) -> (Scenario, Vec<Trial>) {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/seed000_A_1.2.toml"
+    );
+    let base = std::fs::read_to_string(path).unwrap();
+    let base = if profile {
+        base
+    } else {
+        base.replace("profile = true", "profile = false")
+    };
+    let truth = [566.3, 1295.1, 44.29, 992.8, 1.34];
+    // xorshift64* + Box–Muller: 1 mm Gaussian noise, deterministic.
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut uniform = || {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        ((state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut trials = Vec::new();
+    let mut sc0 = None;
+    for a in ["1.15", "1.2", "1.25"] {
+        let text = base.replace("accel = 1.2", &format!("accel = {a}"));
+        let sc = Scenario::parse(&text, path).unwrap();
+        let built = sc.build(path).unwrap();
+        let mut m = Vec::new();
+        simulate_markers(&sc, &built, truth, &mut m).unwrap();
+        for x in &mut m {
+            for c in x.iter_mut() {
+                let (u, v) = (uniform(), uniform());
+                *c += 1e-3 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+            }
+        }
+        trials.push(Trial {
+            name: format!("a{a}"),
+            built,
+            markers: m,
+        });
+        sc0.get_or_insert(sc);
+    }
+    (sc0.unwrap(), trials)
+}
+
+fn bench_seed000(c: &mut Criterion) {
+    let (sc, trials) = seed000_trials(true);
+    let t0 = std::time::Instant::now();
+    let fit = identify(&sc, &trials).unwrap();
+    eprintln!(
+        "seed000 identification with profile intervals: {:.1} s, {} evaluations, fit {:?}",
+        t0.elapsed().as_secs_f64(),
+        fit.evaluations,
+        fit.params
+    );
+    let (sc, trials) = seed000_trials(false);
+    let mut g = c.benchmark_group("seed000");
+    g.sample_size(10);
+    g.bench_function("identify_3x5s", |b| {
+        b.iter(|| black_box(identify(&sc, &trials).unwrap().cost))
+    });
+    g.finish();
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+criterion_group!(seed000, bench_seed000);
+criterion_main!(benches, seed000);
