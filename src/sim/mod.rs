@@ -22,6 +22,10 @@
 //!   simulation, its initial state and options.
 //! * [`identify`] — seed 000's intention gains fitted to measured markers (eq. 16,
 //!   Nelder–Mead, multi-start, trials in parallel, linearised intervals).
+//! * [`equilibrium`] — the static equilibrium near a posture (Newton), which the
+//!   linearisation and the vibration runs start from.
+//! * [`vibration`] — seat-to-point transmissibility from the linearised model and from
+//!   a chirp response, and resonance peaks (seed 004).
 //! * [`energy`] — kinetic, gravitational and elastic energy (the conservation tests).
 //!
 //! Frames: the model's world frame is the **base frame** (seat / vehicle floor), which
@@ -33,13 +37,16 @@
 pub mod base;
 pub mod control;
 pub mod energy;
+pub mod equilibrium;
 pub mod forces;
 pub mod identify;
 pub mod integrate;
 pub mod lie;
+mod posture;
 pub mod response;
 pub mod scenario;
 mod system;
+pub mod vibration;
 
 pub use base::{BaseMotion, BaseProfile, Jolt};
 pub use control::{Controller, Intention, JointPd};

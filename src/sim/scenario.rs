@@ -53,6 +53,76 @@ pub struct Scenario {
     pub initial: InitialSpec,
     pub sim: SimSpec,
     pub identify: Option<IdentifySpec>,
+    /// `[[frame]]`: frames added to the built-in model (seat and foot contact points,
+    /// response points), in the model-file syntax.
+    #[serde(default)]
+    pub frame: Vec<crate::model::file::FrameEntry>,
+    /// `[[posture]]`: joint rotations of the initial posture (seed 004's seated postures).
+    #[serde(default)]
+    pub posture: Vec<PostureSpec>,
+    /// `[[joint_set]]`: spring–dampers about the posture (and optional stops, eq. 8-13)
+    /// on all three axes of spherical joints.
+    #[serde(default)]
+    pub joint_set: Vec<JointSetSpec>,
+    /// `[transmissibility]`: seat-to-point transmissibility tables (seed 004).
+    pub transmissibility: Option<TransmissibilitySpec>,
+}
+
+/// `[[posture]]`: the rotation of one joint in the initial posture, as a rotation vector
+/// `φ` (deg, joint frame; `q = exp(φ)`), and for the free root joint optionally its
+/// position (m).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PostureSpec {
+    pub joint: String,
+    pub rotation_deg: [f64; 3],
+    pub position_m: Option<[f64; 3]>,
+}
+
+/// `[[joint_set]]`: on each of `joints` (spherical), a spring–damper on every
+/// rotation-vector axis about the posture's angle (N·m/rad, N·m·s/rad per axis x, y, z)
+/// and, with `stop_min_deg`/`stop_max_deg`, one-way stops (Huston eq. 8-13) per axis.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct JointSetSpec {
+    pub joints: Vec<String>,
+    pub stiffness: [f64; 3],
+    pub damping: [f64; 3],
+    pub stop_min_deg: Option<[f64; 3]>,
+    pub stop_max_deg: Option<[f64; 3]>,
+    #[serde(default)]
+    pub stop_stiffness: f64,
+    #[serde(default)]
+    pub stop_damping: f64,
+}
+
+/// `[transmissibility]`: which points, along which direction, at which frequencies.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissibilitySpec {
+    /// Input and response direction (base frame), default vertical.
+    #[serde(default = "up")]
+    pub direction: [f64; 3],
+    pub points: Vec<TransPointSpec>,
+    /// Reading grid: `from_hz`, `to_hz`, `step_hz`.
+    pub from_hz: f64,
+    pub to_hz: f64,
+    pub step_hz: f64,
+    /// Periods per sweep-reading window.
+    #[serde(default = "cycles")]
+    pub sweep_cycles: f64,
+}
+
+fn cycles() -> f64 {
+    6.0
+}
+
+/// `[[transmissibility.points]]`: a response point (a model frame).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransPointSpec {
+    pub name: String,
+    pub frame: String,
 }
 
 /// `[model]`: a built-in model scaled to a subject.
@@ -101,6 +171,22 @@ pub enum ProfileSpec {
         f1_hz: f64,
         duration_s: f64,
     },
+    /// A column of a CSV file (path relative to the scenario file) sampled at
+    /// `rate_hz` from `t0_s`, times `scale` (to m/s²); read by the CLI.
+    Samples {
+        direction: [f64; 3],
+        file: String,
+        column: String,
+        rate_hz: f64,
+        #[serde(default)]
+        t0_s: f64,
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl ProfileSpec {
@@ -110,7 +196,8 @@ impl ProfileSpec {
             | ProfileSpec::Step { direction, .. }
             | ProfileSpec::JerkRamp { direction, .. }
             | ProfileSpec::Sine { direction, .. }
-            | ProfileSpec::SweptSine { direction, .. } => direction,
+            | ProfileSpec::SweptSine { direction, .. }
+            | ProfileSpec::Samples { direction, .. } => direction,
         }
     }
 }
@@ -256,6 +343,10 @@ pub struct PdSpec {
 pub struct InitialSpec {
     pub q: Option<Vec<f64>>,
     pub v: Option<Vec<f64>>,
+    /// Start from the static equilibrium near the initial posture (base at rest),
+    /// found by Newton's method ([`super::equilibrium`]).
+    #[serde(default)]
+    pub equilibrium: bool,
 }
 
 /// `[sim]`: span, output rate and integrator.
@@ -367,14 +458,47 @@ impl Scenario {
         })
     }
 
-    /// The model of `[model]`.
+    /// The model of `[model]`, with the frames of `[[frame]]` added.
     pub fn build_model(&self, origin: &str) -> Result<Model, SimError> {
-        builtin::by_name(&self.model.builtin, &self.subject(origin)?)
-            .map_err(|e| err(origin, "model", e.to_string()))
+        let m = builtin::by_name(&self.model.builtin, &self.subject(origin)?)
+            .map_err(|e| err(origin, "model", e.to_string()))?;
+        if self.frame.is_empty() {
+            return Ok(m);
+        }
+        let mut file = crate::model::file::ModelFile::from_model(&m);
+        file.frames.extend(self.frame.iter().cloned());
+        file.build(origin)
+            .map_err(|e| err(origin, "frame", e.to_string()))
     }
 
-    /// Build the simulation, with the controller gains of the file.
+    /// The `(file, column)` pairs of the `samples` base profiles, for the caller to read.
+    pub fn sample_columns(&self) -> Vec<(String, String)> {
+        self.base
+            .iter()
+            .filter_map(|b| match b {
+                ProfileSpec::Samples { file, column, .. } => Some((file.clone(), column.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Build the simulation, with the controller gains of the file. A `samples` base
+    /// profile needs its column read: use [`Scenario::build_with`].
     pub fn build(&self, origin: &str) -> Result<Built, SimError> {
+        self.build_with(origin, &mut |file: &str, column: &str| {
+            Err(format!(
+                "column '{column}' of {file} was not read (the caller supplies sample columns)"
+            ))
+        })
+    }
+
+    /// [`Scenario::build`] with `columns(file, column)` returning the values of a
+    /// `samples` profile's column (before `scale`), or a message naming the problem.
+    pub fn build_with(
+        &self,
+        origin: &str,
+        columns: &mut dyn FnMut(&str, &str) -> Result<Vec<f64>, String>,
+    ) -> Result<Built, SimError> {
         let model = self.build_model(origin)?;
         let nv = model.nv();
         let q0 = match &self.initial.q {
@@ -390,6 +514,8 @@ impl Scenario {
             }
             None => model.neutral(),
         };
+        let mut q0 = q0;
+        let posture = self.apply_posture(origin, &model, &mut q0)?;
         let v0 = match &self.initial.v {
             Some(v) if v.len() == nv && v.iter().all(|x| x.is_finite()) => {
                 DVector::from_column_slice(v)
@@ -448,6 +574,25 @@ impl Scenario {
                     f1_hz,
                     duration: duration_s,
                 },
+                ProfileSpec::Samples {
+                    ref file,
+                    ref column,
+                    rate_hz,
+                    t0_s,
+                    scale,
+                    ..
+                } => {
+                    let values = columns(file, column)
+                        .map_err(|m| err(origin, format!("base[{i}].file"), m))?;
+                    if !scale.is_finite() {
+                        return Err(err(origin, format!("base[{i}].scale"), "must be finite"));
+                    }
+                    BaseProfile::Samples {
+                        t0: t0_s,
+                        rate: rate_hz,
+                        values: values.into_iter().map(|x| x * scale).collect(),
+                    }
+                }
             };
             p.validate().map_err(at(format!("base[{i}]")))?;
             base.components.push((nalgebra::Unit::new_normalize(d), p));
@@ -557,10 +702,24 @@ impl Scenario {
             sim.add_element(name, joint, axis, law)
                 .map_err(at(format!("element[{i}]")))?;
         }
+        self.add_joint_sets(origin, &model, &posture, &mut sim)?;
         if let Some(c) = &self.controller {
             let ctrl = self.controller_from(c, &model, &q0, origin, None)?;
             sim.set_controller(Some(ctrl))
                 .map_err(at("controller".into()))?;
+        }
+        if self.initial.equilibrium {
+            if v0.iter().any(|x| *x != 0.0) {
+                return Err(err(
+                    origin,
+                    "initial.equilibrium",
+                    "a static equilibrium starts at rest: remove initial.v",
+                ));
+            }
+            let mut sd = sim.new_data();
+            q0 = super::equilibrium::static_equilibrium(&sim, &mut sd, &q0)
+                .map_err(|e| err(origin, "initial.equilibrium", e.to_string()))?
+                .q;
         }
         let options = self.options(origin)?;
         Ok(Built {

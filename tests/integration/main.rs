@@ -26,6 +26,7 @@ mod report_sts;
 mod rng;
 mod signal;
 mod sim;
+mod sim_vibration;
 mod sts_fast_recovery;
 mod sts_recovery;
 mod synth;
