@@ -28,8 +28,12 @@ use crate::pipeline::dynamics::{DynamicsOptions, TrialDynamics, inverse_dynamics
 use crate::pipeline::ik::{id_columns, kinematics_table};
 use crate::pipeline::loads_tables::{com_table, cop_table, joint_loads_table};
 use crate::pipeline::provenance::{git_commit, sha256_hex};
-use crate::sim::scenario::{Built, Scenario};
-use crate::sim::{Trajectory, simulate};
+use crate::sim::scenario::{Built, Scenario, TransmissibilitySpec};
+use crate::sim::vibration::{
+    Chirp, TransPoint, TransSample, frequency_grid, linearised_transmissibility, resonance,
+    swept_transmissibility,
+};
+use crate::sim::{BaseProfile, Trajectory, simulate};
 use crate::table::{Column, Dict, Table};
 
 /// Arguments of `biodyn sim`.
@@ -51,7 +55,14 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&args.scenario)
         .with_context(|| format!("cannot read scenario {origin}"))?;
     let sc = Scenario::parse(&text, &origin)?;
-    let built = sc.build(&origin)?;
+    let dir = args
+        .scenario
+        .parent()
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    let built = sc.build_with(&origin, &mut |file: &str, column: &str| {
+        read_csv_column(&dir.join(file), column)
+    })?;
     let out = args
         .out
         .clone()
@@ -95,7 +106,15 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         trial: sc.name.clone(),
         condition: sc.condition.clone(),
     };
-    let tables = sim_tables(&built, &id, &tr);
+    let mut tables = sim_tables(&built, &id, &tr);
+    let vib = match &sc.transmissibility {
+        Some(spec) => {
+            let v = transmissibility(&sc, spec, &built, &tr, &origin)?;
+            tables.push(transmissibility_table(&id, &v));
+            Some(v)
+        }
+        None => None,
+    };
     let partial = out.with_extension("partial");
     if partial.exists() {
         std::fs::remove_dir_all(&partial)
@@ -112,10 +131,19 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         &text,
         &origin,
         sim_seconds,
+        vib.as_ref(),
     );
     if let Err(e) = written {
         let _ = std::fs::remove_dir_all(&partial);
         return Err(e);
+    }
+    if let Some(v) = &vib {
+        for r in &v.resonances {
+            eprintln!(
+                "{} {}: resonance {:.3} Hz, |T| = {:.3}",
+                r.point, r.source, r.freq_hz, r.peak
+            );
+        }
     }
     if out.exists() {
         std::fs::remove_dir_all(&out)
@@ -145,6 +173,7 @@ fn write_all(
     text: &str,
     origin: &str,
     sim_seconds: f64,
+    vib: Option<&Vibration>,
 ) -> anyhow::Result<()> {
     for t in tables {
         t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
@@ -168,6 +197,7 @@ fn write_all(
         "stats": {"steps": tr.stats.steps, "rejected": tr.stats.rejected, "evaluations": tr.stats.evaluations, "h_min_s": tr.stats.h_min, "h_max_s": tr.stats.h_max},
         "events": tr.events.iter().map(|e| serde_json::json!({"time_s": e.time, "kind": format!("{:?}", e.kind), "name": e.name})).collect::<Vec<_>>(),
         "wall_seconds": {"simulate": sim_seconds},
+        "transmissibility": vib.map(|v| v.summary()),
         "outputs": tables.iter().map(|t| t.name.clone()).chain(["markers.trc".to_string()]).collect::<Vec<_>>(),
     });
     std::fs::write(
@@ -426,4 +456,229 @@ fn markers_trc(model: &Model, tr: &Trajectory) -> String {
         s.push('\n');
     }
     s
+}
+
+/// A column of a CSV file with a header line (comma-separated numbers below it): the
+/// values of `column`; errors name the file, the column and the line.
+fn read_csv_column(path: &Path, column: &str) -> Result<Vec<f64>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| format!("{}: empty file", path.display()))?;
+    let col = header
+        .split(',')
+        .position(|h| h.trim() == column)
+        .ok_or_else(|| {
+            format!(
+                "{}: no column '{column}' (header: {header})",
+                path.display()
+            )
+        })?;
+    lines
+        .map(|(i, l)| {
+            let field = l.split(',').nth(col).map(str::trim).unwrap_or("");
+            field.parse::<f64>().map_err(|_| {
+                format!(
+                    "{} line {}: column '{column}' value '{field}' is not a number",
+                    path.display(),
+                    i + 1
+                )
+            })
+        })
+        .collect()
+}
+
+/// Transmissibility of one point from one source.
+pub struct Curve {
+    pub point: String,
+    pub frame: String,
+    /// `"sweep"` or `"linearised"`.
+    pub source: &'static str,
+    pub samples: Vec<TransSample>,
+}
+
+/// A curve's resonance.
+pub struct Resonance {
+    pub point: String,
+    pub source: &'static str,
+    pub freq_hz: f64,
+    pub peak: f64,
+}
+
+/// The transmissibility curves of a run and their resonances.
+pub struct Vibration {
+    pub curves: Vec<Curve>,
+    pub resonances: Vec<Resonance>,
+    /// The sweep read, if the base motion is one swept sine.
+    pub chirp: Option<Chirp>,
+}
+
+impl Vibration {
+    fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "chirp": self.chirp.map(|c| serde_json::json!({"t0_s": c.t0, "amplitude_m_s2": c.amplitude, "f0_hz": c.f0_hz, "f1_hz": c.f1_hz, "duration_s": c.duration})),
+            "resonances": self.resonances.iter().map(|r| serde_json::json!({"point": r.point, "source": r.source, "resonance_hz": r.freq_hz, "peak": r.peak})).collect::<Vec<_>>(),
+        })
+    }
+}
+
+/// Seat-to-point transmissibility of a `[transmissibility]` scenario: linearised about
+/// the starting equilibrium, and read from the sweep when the base is one swept sine.
+fn transmissibility(
+    sc: &Scenario,
+    spec: &TransmissibilitySpec,
+    built: &Built,
+    tr: &Trajectory,
+    origin: &str,
+) -> anyhow::Result<Vibration> {
+    if !sc.initial.equilibrium {
+        bail!(
+            "{origin}: `transmissibility` needs `initial.equilibrium = true` (the linearisation is about the starting equilibrium)"
+        );
+    }
+    let model = built.sim.model();
+    let mut points = Vec::with_capacity(spec.points.len());
+    for (i, p) in spec.points.iter().enumerate() {
+        let frame = model.frame_index(&p.frame).ok_or_else(|| {
+            anyhow::anyhow!(
+                "{origin}: `transmissibility.points[{i}].frame`: no frame '{}' in model '{}'",
+                p.frame,
+                model.name()
+            )
+        })?;
+        points.push(TransPoint {
+            name: p.name.clone(),
+            frame,
+        });
+    }
+    let grid_ok = spec.step_hz > 0.0 && spec.from_hz > 0.0 && spec.to_hz >= spec.from_hz;
+    if !(grid_ok && spec.to_hz.is_finite() && spec.sweep_cycles > 0.0) {
+        bail!(
+            "{origin}: `transmissibility`: needs 0 < from_hz ≤ to_hz, step_hz > 0 and sweep_cycles > 0"
+        );
+    }
+    let dir = Vector3::from(spec.direction);
+    if !(dir.norm() > 0.0 && dir.iter().all(|x| x.is_finite())) {
+        bail!("{origin}: `transmissibility.direction`: must be a finite, non-zero vector");
+    }
+    let dir = dir.normalize();
+    let freqs = frequency_grid(spec.from_hz, spec.to_hz, spec.step_hz);
+    let mut sd = built.sim.new_data();
+    let (_, lin) =
+        linearised_transmissibility(&built.sim, &mut sd, &built.q0, &dir, &points, &freqs)
+            .with_context(|| format!("{origin}: linearised transmissibility"))?;
+    // The sweep: a single swept-sine component along the response direction, no jolts.
+    let base = built.sim.base();
+    let chirp = match (base.components.as_slice(), base.jolts.is_empty()) {
+        (
+            [
+                (
+                    d,
+                    BaseProfile::SweptSine {
+                        t0,
+                        amplitude,
+                        f0_hz,
+                        f1_hz,
+                        duration,
+                    },
+                ),
+            ],
+            true,
+        ) if (d.as_ref() - dir).norm() < 1e-12 => Some(Chirp {
+            t0: *t0,
+            amplitude: *amplitude,
+            f0_hz: *f0_hz,
+            f1_hz: *f1_hz,
+            duration: *duration,
+        }),
+        _ => None,
+    };
+    let swept = chirp.map(|c| {
+        swept_transmissibility(
+            &built.sim,
+            &mut sd,
+            tr,
+            &c,
+            &dir,
+            &points,
+            &freqs,
+            spec.sweep_cycles,
+        )
+    });
+    let mut curves = Vec::new();
+    for (k, p) in spec.points.iter().enumerate() {
+        if let Some(sw) = &swept {
+            curves.push(Curve {
+                point: p.name.clone(),
+                frame: p.frame.clone(),
+                source: "sweep",
+                samples: sw[k].clone(),
+            });
+        }
+        curves.push(Curve {
+            point: p.name.clone(),
+            frame: p.frame.clone(),
+            source: "linearised",
+            samples: lin[k].clone(),
+        });
+    }
+    let resonances = curves
+        .iter()
+        .filter_map(|c| {
+            resonance(&c.samples).map(|(f, peak)| Resonance {
+                point: c.point.clone(),
+                source: c.source,
+                freq_hz: f,
+                peak,
+            })
+        })
+        .collect();
+    Ok(Vibration {
+        curves,
+        resonances,
+        chirp,
+    })
+}
+
+/// `transmissibility`: per source (`sweep`, `linearised`), point and frequency, the
+/// magnitude (acceleration ratio) and phase (rad) of the point's absolute acceleration
+/// along the input direction over the seat's.
+fn transmissibility_table(id: &TrialId, v: &Vibration) -> Table {
+    let rows: usize = v.curves.iter().map(|c| c.samples.len()).sum();
+    let (mut src, mut pt, mut fr) = (
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
+        Dict::with_capacity(rows),
+    );
+    let (mut f, mut m, mut ph) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    for c in &v.curves {
+        for s in &c.samples {
+            src.push(c.source);
+            pt.push(&c.point);
+            fr.push(&c.frame);
+            f.push(s.freq_hz);
+            m.push(s.magnitude);
+            ph.push(s.phase_rad);
+        }
+    }
+    let mut t = Table::new("transmissibility");
+    t.push("subject", Column::Dict(Dict::repeat(&id.subject, rows)))
+        .push("trial", Column::Dict(Dict::repeat(&id.trial, rows)))
+        .push("condition", Column::Dict(Dict::repeat(&id.condition, rows)))
+        .push("source", Column::Dict(src))
+        .push("point", Column::Dict(pt))
+        .push("frame_name", Column::Dict(fr))
+        .push("freq_hz", Column::F64(f))
+        .push("magnitude", Column::F64(m))
+        .push("phase_rad", Column::F64(ph));
+    t
 }

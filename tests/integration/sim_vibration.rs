@@ -87,3 +87,86 @@ fn explore_sensitivity() {
     }
     eprintln!("tangential x10: {:?}", mid_res(&s2, &path));
 }
+
+#[test]
+fn explore_sweep() {
+    use biodyn::sim::vibration::{Chirp, swept_transmissibility};
+    use biodyn::sim::{BaseMotion, BaseProfile, simulate};
+    let (sc, path) = scenario(&std::env::var("SC").unwrap_or("seed004_erect".into()));
+    let mut built = sc.build(&path).unwrap();
+    let dur: f64 = std::env::var("DUR")
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(60.0);
+    let (f0, f1): (f64, f64) = (2.0, 15.0);
+    let chirp = Chirp {
+        t0: 0.5,
+        amplitude: 0.980665,
+        f0_hz: f0,
+        f1_hz: f1,
+        duration: dur,
+    };
+    built
+        .sim
+        .set_base(BaseMotion::along(
+            Vector3::z(),
+            BaseProfile::SweptSine {
+                t0: chirp.t0,
+                amplitude: chirp.amplitude,
+                f0_hz: f0,
+                f1_hz: f1,
+                duration: dur,
+            },
+        ))
+        .unwrap();
+    built.options.t_end = chirp.t0 + dur;
+    let mut sd = built.sim.new_data();
+    let t = std::time::Instant::now();
+    let tr = simulate(
+        &built.sim,
+        &mut sd,
+        &built.q0,
+        &built.v0,
+        &built.options,
+        &mut |_| {},
+    )
+    .unwrap();
+    eprintln!(
+        "sim {:.2} s, {} steps, {} events",
+        t.elapsed().as_secs_f64(),
+        tr.stats.steps,
+        tr.events.len()
+    );
+    let pts = points(&sc, built.sim.model());
+    let freqs = frequency_grid(2.5, 14.5, 0.25);
+    let sw = swept_transmissibility(
+        &built.sim,
+        &mut sd,
+        &tr,
+        &chirp,
+        &Vector3::z(),
+        &pts,
+        &freqs,
+        6.0,
+    );
+    let (_, li) =
+        linearised_transmissibility(&built.sim, &mut sd, &built.q0, &Vector3::z(), &pts, &freqs)
+            .unwrap();
+    for (k, p) in pts.iter().enumerate() {
+        eprintln!(
+            "{} lin {:?} sweep {:?}",
+            p.name,
+            resonance(&li[k]),
+            resonance(&sw[k])
+        );
+        for (a, b) in sw[k].iter().zip(&li[k]) {
+            eprintln!(
+                "  {:.2} sweep {:.4} lin {:.4} err {:+.4} dphase {:+.4}",
+                a.freq_hz,
+                a.magnitude,
+                b.magnitude,
+                a.magnitude / b.magnitude - 1.0,
+                a.phase_rad - b.phase_rad
+            );
+        }
+    }
+}
