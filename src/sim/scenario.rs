@@ -385,6 +385,9 @@ fn iters() -> u64 {
     300
 }
 
+/// Reads a `samples` profile's column: `(file, column)` → its values, or a message.
+pub type ColumnReader<'a> = dyn FnMut(&str, &str) -> Result<Vec<f64>, String> + 'a;
+
 /// A scenario built: the simulation, its initial state and options.
 #[derive(Debug, Clone)]
 pub struct Built {
@@ -497,7 +500,7 @@ impl Scenario {
     pub fn build_with(
         &self,
         origin: &str,
-        columns: &mut dyn FnMut(&str, &str) -> Result<Vec<f64>, String>,
+        columns: &mut ColumnReader<'_>,
     ) -> Result<Built, SimError> {
         let model = self.build_model(origin)?;
         let nv = model.nv();

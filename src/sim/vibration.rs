@@ -87,6 +87,7 @@ pub fn linearised_transmissibility(
 
 /// Sweep transmissibility of each point from a trajectory under `chirp` along
 /// `direction`: frequencies whose reading window leaves the sweep are dropped.
+#[allow(clippy::too_many_arguments)]
 pub fn swept_transmissibility(
     sim: &SimModel,
     sd: &mut SimData,
