@@ -56,9 +56,9 @@ fn quasi_steady_bias(curve: &[TransSample], rate: f64) -> Vec<f64> {
 /// lean: it holds the head and middle-torso resonance (4.2 Hz) and the knee's rise. The
 /// head, middle-torso and knee transmissibility read from the simulated sweep agree with
 /// the linearised model's within 2 % in magnitude (0.03 rad in phase) over 3.0–7.5 Hz.
-/// The band: it starts ≥ 1.3 s (≥ 4 time constants of the slowest vertical mode, ζ ≥ 0.2
-/// at ≥ 2.5 Hz) after the chirp's onset and its last window ends before the chirp does;
-/// over it the predicted quasi-steady bias `rate·τ_g·d ln|T|/df` stays below 1.2 %.
+/// The band: its first window opens ≥ 1.3 s after the chirp's onset and its last closes
+/// before the chirp ends; over it the predicted first-order quasi-steady bias
+/// `rate·τ_g·d ln|T|/df` of the linearised curve stays below 1.2 % (measured 0.63 %).
 #[test]
 fn seed004_linearised_and_swept_transmissibilities_agree() {
     let (sc, path) = scenario("seed004_erect");
