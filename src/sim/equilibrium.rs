@@ -87,11 +87,9 @@ pub fn static_equilibrium(
         let mut s = 1.0;
         let mut accepted = false;
         for _ in 0..30 {
-            let qn = m.integrate(&q, &(&step * s), 1.0);
+            let mut qn = m.integrate(&q, &(&step * s), 1.0);
+            m.normalize(&mut qn);
             if residual(sim, sd, &qn, &zero, &mut rp).is_ok() && rp.amax() < norm {
-                q = qn;
-                let mut qn = q.clone();
-                m.normalize(&mut qn);
                 q = qn;
                 r.copy_from(&rp);
                 accepted = true;
@@ -110,4 +108,65 @@ pub fn static_equilibrium(
             r.amax()
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{DVector, Matrix3, Vector3};
+
+    use super::*;
+    use crate::model::{FrameKind, JointKind, ModelBuilder};
+    use crate::sim::ContactKind;
+    use crate::spatial::{Inertia, Transform};
+
+    /// A block on a Hertzian seat point sinks to `d = (m g / k)^(1/e)`; started 1 cm
+    /// above it, Newton lands there.
+    #[test]
+    fn block_on_a_hertz_seat_sinks_to_the_analytic_depth() {
+        let (mass, k, e) = (60.0, 8.0e4, 1.5);
+        let plane = Transform::new(
+            *nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2)
+                .matrix(),
+            Vector3::zeros(),
+        );
+        let mut b = ModelBuilder::new("block");
+        b.body(
+            "block",
+            None,
+            "slide",
+            JointKind::Planar,
+            plane,
+            Inertia::new(mass, Vector3::zeros(), Matrix3::identity() * 0.5),
+        );
+        b.frame("bottom", "block", Transform::IDENTITY, FrameKind::Contact);
+        let mut sim = SimModel::new(b.build().unwrap());
+        let seat = ContactKind::Seat {
+            stiffness: k,
+            exponent: e,
+            damping: 100.0,
+            tangential_stiffness: 1000.0,
+            tangential_damping: 10.0,
+        };
+        sim.add_contact("bottom", Vector3::zeros(), Vector3::z(), seat, 0.1)
+            .unwrap();
+        // Planar joint in the x-z plane: q = (x, z, θ); the rotation needs a spring.
+        sim.add_element(
+            "tilt",
+            "slide",
+            2,
+            crate::sim::JointLaw::SpringDamper {
+                stiffness: 50.0,
+                damping: 1.0,
+                neutral: 0.0,
+            },
+        )
+        .unwrap();
+        let mut sd = sim.new_data();
+        let q0 = DVector::from_vec(vec![0.0, -0.001, 0.0]);
+        let eq = static_equilibrium(&sim, &mut sd, &q0).unwrap();
+        let depth = (mass * 9.81 / k).powf(1.0 / e);
+        assert!(eq.residual < EQUILIBRIUM_TOL);
+        assert!((eq.q[1] + depth).abs() < 1e-9, "{} vs {}", eq.q[1], -depth);
+        assert!(eq.q[0].abs() < 1e-12 && eq.q[2].abs() < 1e-12);
+    }
 }

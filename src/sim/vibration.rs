@@ -155,3 +155,36 @@ pub fn resonance(curve: &[TransSample]) -> Option<(f64, f64)> {
     let yv = y0 + d0 * (xv - x0) + a * (xv - x0) * (xv - x1);
     Some((xv, yv))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(f: f64, m: f64) -> TransSample {
+        TransSample {
+            freq_hz: f,
+            magnitude: m,
+            phase_rad: 0.0,
+        }
+    }
+
+    /// On samples of a parabola the refined peak is its vertex exactly (uneven grid
+    /// too); at a grid end the end sample is returned.
+    #[test]
+    fn resonance_is_the_vertex_of_a_sampled_parabola() {
+        let y = |f: f64| 2.0 - 0.3 * (f - 4.37) * (f - 4.37);
+        let curve: Vec<_> = [3.0, 3.5, 4.1, 4.6, 5.3, 6.0]
+            .iter()
+            .map(|&f| sample(f, y(f)))
+            .collect();
+        let (f, m) = resonance(&curve).unwrap();
+        assert!(
+            (f - 4.37).abs() < 1e-12 && (m - 2.0).abs() < 1e-12,
+            "{f} {m}"
+        );
+        let rising: Vec<_> = (0..5).map(|i| sample(i as f64, i as f64)).collect();
+        assert_eq!(resonance(&rising), Some((4.0, 4.0)));
+        assert_eq!(resonance(&[]), None);
+        assert_eq!(frequency_grid(2.5, 3.0, 0.25), vec![2.5, 2.75, 3.0]);
+    }
+}
