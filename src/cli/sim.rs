@@ -551,9 +551,22 @@ fn transmissibility(
                 model.name()
             )
         })?;
+        let response = match p.response_direction {
+            Some(r) => {
+                let r = Vector3::from(r);
+                if !(r.norm() > 0.0 && r.iter().all(|x| x.is_finite())) {
+                    bail!(
+                        "{origin}: `transmissibility.points[{i}].response_direction`: must be a finite, non-zero vector"
+                    );
+                }
+                Some(r.normalize())
+            }
+            None => None,
+        };
         points.push(TransPoint {
             name: p.name.clone(),
             frame,
+            response,
         });
     }
     let grid_ok = spec.step_hz > 0.0 && spec.from_hz > 0.0 && spec.to_hz >= spec.from_hz;

@@ -123,6 +123,8 @@ fn cycles() -> f64 {
 pub struct TransPointSpec {
     pub name: String,
     pub frame: String,
+    /// Direction the response is read along (base frame), default the input's.
+    pub response_direction: Option<[f64; 3]>,
 }
 
 /// `[model]`: a built-in model scaled to a subject.

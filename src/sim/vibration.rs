@@ -27,11 +27,13 @@ pub struct TransSample {
     pub phase_rad: f64,
 }
 
-/// A response point: its label and model frame index.
+/// A response point: its label, model frame index and the direction its acceleration
+/// is read along (base frame; `None`: the input direction).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TransPoint {
     pub name: String,
     pub frame: usize,
+    pub response: Option<Vector3<f64>>,
 }
 
 /// A linear chirp input `amplitude · sin ψ(t)` (m/s², Hz, s), as in
@@ -62,9 +64,9 @@ pub fn linearised_transmissibility(
     freqs_hz: &[f64],
 ) -> Result<(Linearised, Vec<Vec<TransSample>>), SimError> {
     let lin = linearise(sim, sd, q_eq, direction)?;
-    let e = lin.direction;
     let mut out = Vec::with_capacity(points.len());
     for p in points {
+        let e = p.response.map_or(lin.direction, |r| r.normalize());
         let c = lin.position_jacobian(sim, sd, p.frame);
         let mut rows = Vec::with_capacity(freqs_hz.len());
         for &f in freqs_hz {
@@ -98,10 +100,10 @@ pub fn swept_transmissibility(
     freqs_hz: &[f64],
     cycles: f64,
 ) -> Vec<Vec<TransSample>> {
-    let e = direction.normalize();
     points
         .iter()
         .map(|p| {
+            let e = p.response.unwrap_or(*direction).normalize();
             let y: Vec<f64> = frame_absolute_acceleration(sim, sd, tr, p.frame)
                 .iter()
                 .map(|a| a.dot(&e))

@@ -29,6 +29,7 @@ fn points(sc: &Scenario, model: &biodyn::model::Model) -> Vec<TransPoint> {
         .map(|p| TransPoint {
             name: p.name.clone(),
             frame: model.frame_index(&p.frame).unwrap(),
+            response: p.response_direction.map(Vector3::from),
         })
         .collect()
 }
@@ -55,7 +56,8 @@ fn quasi_steady_bias(curve: &[TransSample], rate: f64) -> Vec<f64> {
 /// (13 Hz over 60 s = 0.217 Hz/s), shortened to 2.5 → 8 Hz (25.4 s) to keep the test
 /// lean: it holds the head and middle-torso resonance (4.2 Hz) and the knee's rise. The
 /// head, middle-torso and knee transmissibility read from the simulated sweep agree with
-/// the linearised model's within 2 % in magnitude (0.03 rad in phase) over 3.0–7.5 Hz.
+/// the linearised model's within 2 % in magnitude (0.03 rad in phase) over 3.0–7.5 Hz;
+/// the middle torso's small fore-aft (cross-axis) ratio within 5 % of its peak.
 /// The band: its first window opens ≥ 1.3 s after the chirp's onset and its last closes
 /// before the chirp ends; over it the predicted first-order quasi-steady bias
 /// `rate·τ_g·d ln|T|/df` of the linearised curve stays below 1.2 % (measured 0.63 %).
@@ -122,20 +124,29 @@ fn seed004_linearised_and_swept_transmissibilities_agree() {
     for (k, p) in pts.iter().enumerate() {
         assert_eq!(sweep[k].len(), freqs.len(), "{}: every reading", p.name);
         let (mut worst_m, mut worst_p) = (0.0f64, 0.0f64);
+        // The fore-aft (cross-axis) response is small (|T| ≤ 0.12) and read less well by
+        // the sweep: compared in % of its peak, within 5 % (and 0.1 rad).
+        let cross = p.response.is_some();
+        let peak = lin[k].iter().fold(0.0f64, |m, l| m.max(l.magnitude));
+        let (tol_m, tol_p) = if cross { (0.05, 0.1) } else { (0.02, 0.03) };
         for (s, l) in sweep[k].iter().zip(&lin[k]) {
-            let em = (s.magnitude / l.magnitude - 1.0).abs();
+            let em = if cross {
+                (s.magnitude - l.magnitude).abs() / peak
+            } else {
+                (s.magnitude / l.magnitude - 1.0).abs()
+            };
             let ep = (s.phase_rad - l.phase_rad).abs();
             worst_m = worst_m.max(em);
             worst_p = worst_p.max(ep);
             assert!(
-                em < 0.02,
+                em < tol_m,
                 "{} at {} Hz: sweep {} vs linearised {}",
                 p.name,
                 s.freq_hz,
                 s.magnitude,
                 l.magnitude
             );
-            assert!(ep < 0.03, "{} at {} Hz: phase", p.name, s.freq_hz);
+            assert!(ep < tol_p, "{} at {} Hz: phase", p.name, s.freq_hz);
         }
         let bias = quasi_steady_bias(&lin[k], rate);
         let worst_bias = bias.iter().fold(0.0f64, |m, b| m.max(b.abs()));
@@ -145,8 +156,10 @@ fn seed004_linearised_and_swept_transmissibilities_agree() {
             "{}: worst |T| {worst_m:.4}, phase {worst_p:.4} rad, predicted bias {worst_bias:.4}; resonance sweep {fs:.3} Hz, linearised {fl:.3} Hz",
             p.name
         );
-        assert!(worst_bias < 0.012, "{}: band not quasi-steady", p.name);
-        if p.name != "knee" {
+        if !cross {
+            assert!(worst_bias < 0.012, "{}: band not quasi-steady", p.name);
+        }
+        if p.name == "head" || p.name == "mid_torso" {
             assert!((fs - fl).abs() < 0.1, "{}: {fs} vs {fl} Hz", p.name);
         }
     }
@@ -176,8 +189,10 @@ fn seed004_mid_torso_resonance_lies_at_4_to_6_hz_erect_and_relaxed() {
         )
         .unwrap();
         for (p, c) in pts.iter().zip(&curves) {
+            // Along the input the point follows the seat; across it (fore-aft) it is still.
+            let quasi_static = if p.response.is_some() { 0.0 } else { 1.0 };
             assert!(
-                (c[0].magnitude - 1.0).abs() < 0.01,
+                (c[0].magnitude - quasi_static).abs() < 0.01,
                 "{name} {}: |T(0.1 Hz)| = {}",
                 p.name,
                 c[0].magnitude
