@@ -227,6 +227,7 @@ pub fn sim_tables(built: &Built, id: &TrialId, tr: &Trajectory) -> Vec<Table> {
         residuals: Vec::new(),
         measured: Vec::new(),
         n_markers: 0,
+        joined_at: None,
     };
     let kin = kinematics_table(model, id, &traj, &tr.v, &tr.a, &tr.t);
     let d = dynamics(model, built, tr);

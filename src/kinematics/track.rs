@@ -65,6 +65,9 @@ pub struct IkTrajectory {
     pub measured: Vec<Vector3<f64>>,
     /// Number of markers.
     pub n_markers: usize,
+    /// First frame taken from the second thread's solve (`None`: solved serially, or
+    /// the halves did not agree and the first thread carried on; see [`track`]).
+    pub joined_at: Option<usize>,
 }
 
 /// Fit-quality summary of a trajectory.
@@ -95,6 +98,9 @@ pub struct FitQuality {
 /// frame of that overlap and agree on the frame before the split (to well below the
 /// marker noise's effect, see `JOIN_TOLERANCE`). Otherwise the first thread carries on
 /// through the second half as if serial, so the result never depends on a worse start.
+/// A joined trajectory equals the serial one to the solver's step tolerance, not bit
+/// for bit. `solver` and `data` are scratch afterwards (they hold whichever frame was
+/// solved last on this thread).
 pub fn track(
     model: &Model,
     solver: &mut IkSolver,
@@ -115,6 +121,7 @@ pub fn track(
         residuals: vec![Vector3::repeat(f64::NAN); n * m],
         measured: targets.to_vec(),
         n_markers: m,
+        joined_at: None,
     };
     let mut first = Tracker::new(q0, model.nv());
     if settings.threads < 2 || n < MIN_PARALLEL_FRAMES {
@@ -131,6 +138,7 @@ pub fn track(
         residuals: vec![Vector3::repeat(f64::NAN); (n - start) * m],
         measured: Vec::new(),
         n_markers: m,
+        joined_at: None,
     };
     std::thread::scope(|sc| {
         let handle = sc.spawn(|| {
@@ -158,6 +166,7 @@ pub fn track(
         out.q.extend(second.q.drain(mid - start..));
         out.reports.extend(second.reports.drain(mid - start..));
         out.residuals[mid * m..].copy_from_slice(&second.residuals[(mid - start) * m..]);
+        out.joined_at = Some(mid);
     } else {
         first.run(model, solver, data, targets, mid..n, settings, &mut out);
     }
@@ -221,6 +230,7 @@ impl Tracker {
                 solver.initialize(data, t, q);
                 self.prev = None;
                 self.have_last_velocity = false;
+                self.second_order = false;
             } else if settings.extrapolate {
                 predicted_both = self.extrapolate(model, q);
             }

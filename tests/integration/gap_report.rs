@@ -210,7 +210,11 @@ fn gap_report_and_correction_of_an_injected_lag() {
     let o_tab = dir.join("out-table");
     run_ok(&["run", d, "--quiet", "--out", o_tab.to_str().unwrap()]);
     let rt = mean_rms_force(&o_tab);
-    assert!((rt - rf).abs() < 1e-9 * rf.max(1.0), "{rt} vs {rf}");
+    // The two entry points may differ by one ulp in the value (ms on the command line,
+    // s in the table); IK converges to its step tolerance, so the runs agree to far
+    // below the correction's effect (the lag raised the residual by > 10 %), not bit
+    // for bit.
+    assert!((rt - rf).abs() < 1e-6 * rf.max(1.0), "{rt} vs {rf}");
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&clean);
 }

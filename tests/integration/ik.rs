@@ -360,10 +360,12 @@ fn two_thread_tracking_equals_the_serial_solve() {
         };
         track(&model, solver, &mut data, targets, &model.neutral(), &s)
     };
-    let check = |targets: &[Vector3<f64>], solver: &mut IkSolver, exact: bool| {
+    let check = |targets: &[Vector3<f64>], solver: &mut IkSolver, joined: bool| {
         let serial = solve(targets, 1, solver);
         let split = solve(targets, 2, solver);
-        let mut worst = 0.0f64;
+        assert_eq!(serial.joined_at, None);
+        assert_eq!(split.joined_at, joined.then_some(n / 2));
+        let (mut worst, mut worst_res) = (0.0f64, 0.0f64);
         for k in 0..n {
             assert_eq!(
                 serial.reports[k].status, split.reports[k].status,
@@ -375,24 +377,31 @@ fn two_thread_tracking_equals_the_serial_solve() {
         }
         for (a, b) in serial.residuals.iter().zip(&split.residuals) {
             assert_eq!(a.x.is_nan(), b.x.is_nan());
+            if a.x.is_finite() {
+                worst_res = worst_res.max((a - b).amax());
+            }
         }
-        eprintln!("two-thread vs serial IK: largest difference {worst:e} (exact: {exact})");
-        if exact {
-            assert_eq!(serial.q, split.q);
-        } else {
+        eprintln!(
+            "two-thread vs serial IK (joined: {joined}): largest difference {worst:e}, residuals {worst_res:e} m"
+        );
+        if joined {
             // Both converge to the same minimum: they differ by the solve tolerance.
-            assert!(worst < 1e-5, "{worst:e}");
+            assert!(worst < 1e-5 && worst_res < 1e-6, "{worst:e} {worst_res:e}");
+        } else {
+            assert_eq!(serial.q, split.q);
+            assert_eq!(worst_res, 0.0);
         }
     };
-    check(&targets, &mut solver, false);
-    // Every marker lost in the frames before the split: the second thread cannot be
-    // checked against the first there, so the first carries on alone (identical).
-    for k in n / 2 - 5..n / 2 {
+    check(&targets, &mut solver, true);
+    // Every marker lost in the first frames of the overlap: the second thread's halves
+    // cannot be checked there, so the first thread carries on alone (identical), with
+    // its warm-start history intact at the split.
+    for k in n / 2 - 12..n / 2 - 9 {
         for i in 0..m {
             targets[k * m + i] = Vector3::repeat(f64::NAN);
         }
     }
-    check(&targets, &mut solver, true);
+    check(&targets, &mut solver, false);
 }
 
 #[test]
