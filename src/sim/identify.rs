@@ -358,6 +358,9 @@ pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, Sim
 /// steps on `√ΔQ` from the Wald half-width. The others start at their linearised
 /// conditional optimum `−(J_oᵀJ_o)⁻¹J_oᵀJ_i·d` and are re-optimised by a short LM.
 /// Returns the end and whether it is the bound (undetermined on that side).
+/// Cost evaluations (each a short re-optimisation) allowed per profile end.
+const PROFILE_PASSES: usize = 6;
+
 #[allow(clippy::too_many_arguments)]
 fn profile_end(
     resid: &super::fit::Residuals,
@@ -389,40 +392,67 @@ fn profile_end(
         rel_tol: 1e-8,
     };
     let target = thr.sqrt();
+    let g_at = |d: f64| {
+        let mut x0 = x.to_vec();
+        x0[i] += sign * d;
+        for (r, &k) in others.iter().enumerate() {
+            x0[k] += slope[r] * sign * d;
+        }
+        match levenberg_marquardt(resid, &x0, &others, lo, hi, &opts) {
+            Some(p) => (p.cost - cost).max(0.0).sqrt(),
+            // A blown-up simulation: far outside the interval.
+            None => f64::INFINITY,
+        }
+    };
     let mut d = if wald_half.is_finite() {
         wald_half.clamp(0.01, 1.5)
     } else {
         1.5
     }
     .min(room);
-    let (mut d_prev, mut g_prev) = (0.0, 0.0);
-    for _ in 0..4 {
-        let mut x0 = x.to_vec();
-        x0[i] += sign * d;
-        for (r, &k) in others.iter().enumerate() {
-            x0[k] += slope[r] * sign * d;
-        }
-        let g = match levenberg_marquardt(resid, &x0, &others, lo, hi, &opts) {
-            Some(p) => (p.cost - cost).max(0.0).sqrt(),
-            // A blown-up simulation: far outside the interval.
-            None => f64::INFINITY,
-        };
-        if g < target && d >= room - 1e-12 {
-            return (x[i] + sign * room, true);
-        }
+    // Bracket of the crossing: `inside` (g below the target; d = 0 at the optimum) and
+    // `outside` (g at or above it, or a blown-up run), both tested points.
+    let mut inside = (0.0, 0.0);
+    let mut outside: Option<(f64, f64)> = None;
+    for _ in 0..PROFILE_PASSES {
+        let g = g_at(d);
         if (g / target - 1.0).abs() < 0.05 {
-            // Close: the last linear step of g(d) ∝ d.
-            d = (d * target / g).min(room);
-            break;
+            return (x[i] + sign * d, false);
         }
-        // Secant on g(d) through the last two points (g(0) = 0 first).
-        let next = if g.is_finite() && g > g_prev {
-            d_prev + (target - g_prev) * (d - d_prev) / (g - g_prev)
+        if g < target {
+            if d >= room - 1e-12 {
+                // The cost stays below the threshold up to the bound.
+                return (x[i] + sign * room, true);
+            }
+            inside = (d, g);
         } else {
-            0.5 * (d + d_prev)
+            outside = Some((d, g));
+        }
+        d = match outside {
+            // Regula falsi on g(d) inside the bracket (bisection if the outer g is a
+            // blow-up), kept off the bracket's ends.
+            Some((d_out, g_out)) => {
+                let (d_in, g_in) = inside;
+                let t = if g_out.is_finite() && g_out > g_in {
+                    (target - g_in) / (g_out - g_in)
+                } else {
+                    0.5
+                };
+                d_in + t.clamp(0.1, 0.9) * (d_out - d_in)
+            }
+            // Not bracketed yet: extrapolate g ∝ d (the profile is quadratic in d near
+            // the optimum), at least doubling the step, at most to the bound.
+            None => {
+                let (d_in, g_in) = inside;
+                let grow = if g_in > 0.0 { target / g_in } else { 4.0 };
+                (d_in * grow.clamp(2.0, 4.0)).min(room)
+            }
         };
-        (d_prev, g_prev) = if g < target { (d, g) } else { (d_prev, g_prev) };
-        d = next.clamp(0.2 * d, 5.0 * d).min(room);
     }
-    (x[i] + sign * d, false)
+    match outside {
+        // The nearest tested point at or beyond the threshold: a conservative end.
+        Some((d_out, _)) => (x[i] + sign * d_out, false),
+        // Never above the threshold within the passes: not determined on this side.
+        None => (x[i] + sign * room, true),
+    }
 }

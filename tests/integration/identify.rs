@@ -149,4 +149,13 @@ fn identification_recovers_seed000_gains_within_10_percent() {
             );
         }
     }
+    // What these trials determine (docs/methods/sim.md): k1, c1, c2 and τ, each within
+    // 10 % (above); k2 (the head-angle stiffness) not — a flag on everything would
+    // otherwise pass the loop above.
+    let determined: Vec<bool> = fit.poorly_determined.iter().map(|p| !p).collect();
+    assert_eq!(
+        determined,
+        [true, true, false, true, true],
+        "determined k1, c1, k2, c2, tau"
+    );
 }
