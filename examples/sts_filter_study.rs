@@ -22,6 +22,8 @@
 //! * `gcv:K` — markers GCV with λ × K, plates unfiltered;
 //! * `gcvpipe:FP` — the pipeline's `cutoff_hz = "gcv"` for markers, plates at FP Hz
 //!   (`gcvpipe:20` is the `sts` default since issue 14);
+//! * `fuse:FX[:FP]` — `gcvpipe:FP` (FP default 20) with the plate-informed COM
+//!   acceleration above FX Hz (`[forces] com_fusion_hz`, `pipeline::com_fusion`);
 //! * `gcvq:FP` — the GCV spline on the joint coordinates after IK, plates at FP Hz;
 //! * `postauto:FIN` — ID at FIN Hz, each generalised force at its own residual-analysis
 //!   cut-off;
@@ -47,6 +49,11 @@ use biodyn::pipeline::trial::{RawLoads, TrialInputs, solve_prepared};
 use biodyn::signal::{Butterworth, ButterworthSpec, FilterWorkspace, ShortRunPolicy};
 use biodyn::synth::{Condition, StsSpec, generate};
 use nalgebra::Matrix3;
+
+thread_local! {
+    /// Peak root residual force (N) and RMS residual moment (N·m) of the last case.
+    static RES: std::cell::Cell<(f64, f64)> = const { std::cell::Cell::new((0.0, 0.0)) };
+}
 
 const JOINTS: [&str; 4] = ["hip_l", "knee_l", "ankle_l", "sacrum"];
 
@@ -116,6 +123,11 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
         "gcvpipe" => {
             cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Gcv);
             cfg.forces.cutoff_hz = CutoffSetting::Hz(arg(1));
+        }
+        "fuse" => {
+            cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Gcv);
+            cfg.forces.cutoff_hz = CutoffSetting::Hz(if parts.len() > 2 { arg(2) } else { 20.0 });
+            cfg.forces.com_fusion_hz = arg(1);
         }
         "gcvq" => {
             cfg.markers.cutoff_hz = CutoffSetting::Word(biodyn::pipeline::config::AutoWord::Gcv);
@@ -313,6 +325,10 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
     }
     let res = s.dynamics.residual.iter().map(|r| r.0.norm_squared());
     let rres = (res.sum::<f64>() / s.dynamics.residual.len() as f64).sqrt();
+    let peak = s.dynamics.residual.iter().map(|r| r.0.norm()).fold(0.0, f64::max);
+    let mres = s.dynamics.residual.iter().map(|r| r.1.norm_squared()).sum::<f64>();
+    let mres = (mres / s.dynamics.residual.len() as f64).sqrt();
+    RES.with(|c| c.set((peak, mres)));
     (out, rres)
 }
 
@@ -472,8 +488,9 @@ fn main() {
                 .iter()
                 .map(|(r, p)| format!("{r:5.2} ({p:+5.1})"))
                 .collect();
+            let (rpk, rm) = RES.with(|c| c.get());
             println!(
-                "  {:4} {:.2} s seed {} {:.1} mm: {}  res {res:6.2}",
+                "  {:4} {:.2} s seed {} {:.1} mm: {}  res {res:6.2} N (peak {rpk:6.1} N) moment {rm:5.2} N·m",
                 case.condition.name(),
                 case.rise_s,
                 case.seed,

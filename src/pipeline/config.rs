@@ -144,6 +144,11 @@ pub struct ForceStage {
     /// End extension of the low-pass.
     #[serde(default)]
     pub end_padding: EndPaddingSetting,
+    /// Crossover (Hz) of the plate-informed COM acceleration
+    /// (`pipeline::com_fusion`): above it the whole-body COM acceleration follows
+    /// `Σ F / m + g` of the applied plates, below it the markers; 0 (default) = off.
+    #[serde(default)]
+    pub com_fusion_hz: f64,
 }
 
 /// `[residuals]`: OpenSim checklist thresholds.
@@ -291,6 +296,12 @@ impl PipelineConfig {
             return bad(
                 "forces.cutoff_hz = \"gcv\": the GCV spline is for markers; give the plates a frequency (Hz), 0 or \"auto\" (the markers' cut-off)".into(),
             );
+        }
+        let fx = self.forces.com_fusion_hz;
+        if !(fx.is_finite() && fx >= 0.0) {
+            return bad(format!(
+                "forces.com_fusion_hz = {fx}: give a crossover frequency > 0 Hz, or 0 for no COM fusion"
+            ));
         }
         if !(self.forces.cop_threshold_n.is_finite() && self.forces.cop_threshold_n > 0.0) {
             return bad(format!(

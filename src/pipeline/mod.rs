@@ -10,6 +10,8 @@
 //!   optional coordinate filtering, tangent-space derivatives.
 //! * [`filter`] — the zero-phase low-pass shared by markers, coordinates and loads.
 //! * [`contacts`] — plate / GRF series at the marker rate and their bodies.
+//! * [`com_fusion`] — optional: the root's translation acceleration corrected so the
+//!   whole-body COM acceleration follows the plates above a crossover.
 //! * [`dynamics`] — RNEA per frame: joint loads, root residual, COM, COP, base of
 //!   support.
 //! * [`ik`], [`loads_tables`] — results as tidy tables (DESIGN.md §6).
@@ -17,6 +19,7 @@
 //! * [`trial`] — one trial through every stage, in memory.
 //! * [`runner`] — plan, parallel run, atomic outputs, [`provenance`].
 
+pub mod com_fusion;
 pub mod config;
 pub mod contacts;
 pub mod dynamics;

@@ -391,6 +391,16 @@ pub fn solve_prepared(
             ));
         }
     }
+    // Plate-informed COM acceleration (`[forces] com_fusion_hz`).
+    let (mut v, mut a) = (v, a);
+    if cfg.forces.com_fusion_hz > 0.0 {
+        let fx = cfg.forces.com_fusion_hz;
+        let (q, thr) = (&solved.trajectory.q, cfg.forces.cop_threshold_n);
+        let f = super::com_fusion::fuse_com_acceleration(
+            model, q, &mut v, &mut a, &plates, &assignments, fs, fx, thr, file,
+        )?;
+        notes.push(f.note(fx));
+    }
     // Dynamics.
     let dynamics = times.time(Stage::Dynamics, || {
         inverse_dynamics(
