@@ -325,8 +325,18 @@ fn run_synth(scheme: &str, synth: &biodyn::synth::SynthTrial) -> (Vec<(f64, f64)
     }
     let res = s.dynamics.residual.iter().map(|r| r.0.norm_squared());
     let rres = (res.sum::<f64>() / s.dynamics.residual.len() as f64).sqrt();
-    let peak = s.dynamics.residual.iter().map(|r| r.0.norm()).fold(0.0, f64::max);
-    let mres = s.dynamics.residual.iter().map(|r| r.1.norm_squared()).sum::<f64>();
+    let peak = s
+        .dynamics
+        .residual
+        .iter()
+        .map(|r| r.0.norm())
+        .fold(0.0, f64::max);
+    let mres = s
+        .dynamics
+        .residual
+        .iter()
+        .map(|r| r.1.norm_squared())
+        .sum::<f64>();
     let mres = (mres / s.dynamics.residual.len() as f64).sqrt();
     RES.with(|c| c.set((peak, mres)));
     (out, rres)

@@ -125,8 +125,13 @@ pub fn fuse_com_acceleration(
     if used.is_empty() {
         return Ok(FusionOutcome::skipped("no plate is applied".to_string()));
     }
-    let f = lowpass(crossover_hz, rate_hz, EndPaddingSetting::Trend, Signal::Motion)
-        .map_err(|e| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {e}")))?;
+    let f = lowpass(
+        crossover_hz,
+        rate_hz,
+        EndPaddingSetting::Trend,
+        Signal::Motion,
+    )
+    .map_err(|e| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {e}")))?;
     let mass = model.total_mass();
     let g = model.gravity();
     let mut data = Data::new(model);

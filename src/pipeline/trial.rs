@@ -397,7 +397,16 @@ pub fn solve_prepared(
         let fx = cfg.forces.com_fusion_hz;
         let (q, thr) = (&solved.trajectory.q, cfg.forces.cop_threshold_n);
         let f = super::com_fusion::fuse_com_acceleration(
-            model, q, &mut v, &mut a, &plates, &assignments, fs, fx, thr, file,
+            model,
+            q,
+            &mut v,
+            &mut a,
+            &plates,
+            &assignments,
+            fs,
+            fx,
+            thr,
+            file,
         )?;
         notes.push(f.note(fx));
     }

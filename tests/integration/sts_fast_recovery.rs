@@ -1,7 +1,7 @@
 //! Issue 14's accuracy goals over the range of rise speeds: biodyn's synthetic
 //! sit-to-stand (`synth::generate`: 75 kg, 1.75 m male) slow (2.7 s) and fast (1.25 s
 //! and 1.1 s, the fast design's COM braking pulse, abrupt seat unloading and arm
-//! swing), seeds 1 and 2, marker noise 0 and 1.5 mm, run in memory through the
+//! swing), seeds 1–3, marker noise 0 and 1.5 mm, run in memory through the
 //! built-in `sts` pipeline with the generator's own model (calibration from the model
 //! layout, as the issue did), so that only the filtering differs from the truth.
 //!
@@ -9,12 +9,13 @@
 //!   error ≤ 2 % of the joint's peak, and the peak of the moment magnitude within 3 %
 //!   — with noise-free markers this is the method's own bias, which a fixed 4 Hz
 //!   low-pass put at 14 % on the fast ankle peak.
-//! * Root residual at the noise floor: the noise-free residual (what the pipeline
-//!   itself adds) is at most a third of the residual 1.5 mm of marker noise leaves and
-//!   below 0.25 % of body weight RMS; its peak stays below the 20 N unloaded-plate
-//!   threshold (the raw seat frame under it at seat-off is zeroed).
+//! * Root residual at the noise floor (with the default COM fusion, `[forces]
+//!   com_fusion_hz`): the noise-free residual (the method's own bias) ≤ 0.1 % BW RMS
+//!   and 0.5 % BW peak and below what 1.5 mm of marker noise adds to the same trial
+//!   (RMS of r_noisy − r_clean); the noisy peak within the OpenSim checklist's 25 N.
 //! * Not met (asserted with the noise's own scatter instead): the lumbar peak of noisy
-//!   fast rises, −1.8 … −4.3 % (seeds 1–3) against 3 % (docs/validation.md, issue 14 section).
+//!   rises, −1.6 … −3.4 % (seeds 1–3; −1.8 … −4.3 % before the COM fusion) against
+//!   3 % (docs/validation.md, issue 14 section).
 
 use std::collections::BTreeMap;
 
@@ -26,7 +27,7 @@ use biodyn::pipeline::contacts::plates_from_trial;
 use biodyn::pipeline::markers::marker_targets;
 use biodyn::pipeline::trial::{RawLoads, TrialInputs, solve_prepared};
 use biodyn::synth::{Condition, StsSpec, generate};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 
 const JOINTS: [&str; 7] = [
     "hip_l", "hip_r", "knee_l", "knee_r", "ankle_l", "ankle_r", "sacrum",
@@ -38,6 +39,11 @@ struct Recovered {
     /// RMS and peak of the root residual force (N).
     residual_rms_n: f64,
     residual_peak_n: f64,
+    /// Root residual force (N) and whole-body COM position (m) per frame.
+    residual: Vec<Vector3<f64>>,
+    com: Vec<Vector3<f64>>,
+    /// The pipeline's COM-fusion crossover (Hz).
+    crossover_hz: f64,
 }
 
 fn recover(condition: Condition, rise_s: f64, seed: u64, noise_mm: f64) -> Recovered {
@@ -105,6 +111,9 @@ fn recover(condition: Condition, rise_s: f64, seed: u64, noise_mm: f64) -> Recov
         joints,
         residual_rms_n: (f.iter().map(|x| x * x).sum::<f64>() / f.len() as f64).sqrt(),
         residual_peak_n: f.iter().copied().fold(0.0, f64::max),
+        residual: s.dynamics.residual.iter().map(|r| r.0).collect(),
+        com: s.dynamics.com.iter().map(|c| c[0]).collect(),
+        crossover_hz: cfg.forces.com_fusion_hz,
     }
 }
 
@@ -117,7 +126,7 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
         (Condition::Fast, 1.25),
         (Condition::Fast, 1.1),
     ] {
-        for seed in [1, 2] {
+        for seed in [1, 2, 3] {
             let clean = recover(condition, rise_s, seed, 0.0);
             let noisy = recover(condition, rise_s, seed, 1.5);
             for (noise, r) in [(0.0, &clean), (1.5, &noisy)] {
@@ -135,7 +144,7 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
                 );
                 for (j, (e, p)) in JOINTS.iter().zip(&r.joints) {
                     // Issue 14's 3 % on the peak holds everywhere except the lumbar
-                    // peak of noisy fast rises (−1.8 … −4.3 %, docs/validation.md):
+                    // peak of noisy fast rises (−1.7 … −3.4 %, docs/validation.md):
                     // there the bound is the peak scatter 1.5 mm of noise causes, twice
                     // the moment's own RMS error, on top of the 3 %.
                     let peak_bound = if *j == "sacrum" && noise > 0.0 {
@@ -151,19 +160,65 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
                     }
                 }
             }
-            // The one frame at seat-off whose raw seat load is below the unloaded
-            // threshold (20 N) is zeroed, so that much may be missing at one frame.
-            let threshold = 20.0;
-            if !(clean.residual_peak_n <= threshold
-                && clean.residual_rms_n <= 0.0025 * bw
-                && clean.residual_rms_n <= noisy.residual_rms_n / 3.0)
+            // Root residual at the noise floor (docs/methods/signal.md §7). With the
+            // COM fusion the residual force is m·LP(a_markers − a_plates), the low
+            // band of the disagreement only (`pipeline::com_fusion`). The floor of a
+            // trial is what 1.5 mm of marker noise adds through the same pipeline
+            // (same trial with and without noise: RMS of r_noisy − r_clean) on top of
+            // the method's own bias (the noise-free residual). Asserted:
+            // * bias near zero: the one raw seat frame under the 20 N unloaded
+            //   threshold is zeroed at seat-off, ≤ 20 N · h · 2.22 f_d ≈ 0.55 N through
+            //   the crossover's low-pass (f_d = f_c/0.802 its design cut-off), plus the
+            //   O(h²) of the tangent differences: ≤ 0.1 % BW RMS, ≤ 0.5 % BW peak;
+            // * the bias below the noise's part (the noisy residual is noise-dominated);
+            // * the checklist's 25 N peak with noise (OpenSim, Hicks et al. 2015).
+            // Reported, not asserted: the linear Parseval bound m (2π f_d)²/2 · RMS(e)
+            // of the noise part, e the COM position error the noise causes.
+            let m = 75.0;
+            let fd = clean.crossover_hz / 0.802;
+            let gain = (std::f64::consts::TAU * fd).powi(2) / 2.0;
+            let rms_of = |v: &mut dyn Iterator<Item = f64>| {
+                let (mut s, mut c) = (0.0, 0);
+                for x in v {
+                    s += x * x;
+                    c += 1;
+                }
+                (s / c as f64).sqrt()
+            };
+            let noise_part = rms_of(
+                &mut noisy
+                    .residual
+                    .iter()
+                    .zip(&clean.residual)
+                    .map(|(a, b)| (a - b).norm()),
+            );
+            let com_err = rms_of(
+                &mut noisy
+                    .com
+                    .iter()
+                    .zip(&clean.com)
+                    .map(|(a, b)| (a - b).norm()),
+            );
+            eprintln!(
+                "  residual: bias RMS {:.2} N (peak {:.2} N); noise part RMS {noise_part:.2} N (linear bound {:.2} N from the COM error RMS {:.3} mm); noisy RMS {:.2} N, peak {:.1} N",
+                clean.residual_rms_n,
+                clean.residual_peak_n,
+                m * gain * com_err,
+                1e3 * com_err,
+                noisy.residual_rms_n,
+                noisy.residual_peak_n
+            );
+            if !(clean.residual_rms_n <= 0.001 * bw
+                && clean.residual_peak_n <= 0.005 * bw
+                && clean.residual_rms_n <= noise_part
+                && noisy.residual_peak_n <= 25.0)
             {
                 failures.push(format!(
-                    "{} {rise_s} s seed {seed}: noise-free residual RMS {:.2} N, peak {:.2} N vs 1.5 mm RMS {:.2} N",
+                    "{} {rise_s} s seed {seed}: noise-free residual RMS {:.2} N, peak {:.2} N; noise part {noise_part:.2} N; noisy peak {:.1} N",
                     condition.name(),
                     clean.residual_rms_n,
                     clean.residual_peak_n,
-                    noisy.residual_rms_n
+                    noisy.residual_peak_n
                 ));
             }
         }
