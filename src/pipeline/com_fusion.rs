@@ -12,8 +12,9 @@
 //! * Complementary fusion of the two (as `signal::complementary_velocity` does for the
 //!   COM velocity): `a_fused = LP(a_markers) + HP(a_plates)` with one zero-phase
 //!   2nd-order Butterworth pair at the crossover, so exact data come back unchanged.
-//!   The correction `δa = a_fused − a_markers = HP(a_plates − a_markers)`, its
-//!   integral `δv = HP(∫(a_plates − a_markers))`.
+//!   The correction `δa = a_fused − a_markers = HP(a_plates − a_markers)` is formed
+//!   in the position domain: `δc = HP(E)` with `D²E = a_plates − a_markers`, then
+//!   `δv = D δc`, `δa = D² δc` by the pipeline's differences.
 //! * Applied as a rigid translation of the whole body: the root's (free joint's)
 //!   linear velocity and acceleration get `δv` and `δa` (world), so every body's COM
 //!   and the whole-body COM get exactly `δv`, `δa`; rotations and joint coordinates
@@ -29,8 +30,12 @@
 //!   above the crossover of a fused trial.
 //!
 //! Preconditions: a free root and every loaded plate assigned to a body (an unassigned
-//! load, or a support that is not measured, would be read as a COM acceleration);
-//! otherwise the trial is left unchanged and the outcome says why.
+//! load, or a support that is not measured, would be read as a COM acceleration).
+//! A support that is not measured (a seat without a plate, hands on a rail) shows as a
+//! low-band disagreement: the fused trial's residual force `m LP(a_markers −
+//! a_plates)` would exceed `max_low_band_force_n` (the pipeline passes the residual
+//! checklist's `[residuals] max_force_n`). In either case the trial is left unchanged
+//! and the outcome says why.
 
 use nalgebra::{DVector, Vector3};
 
@@ -40,7 +45,32 @@ use super::error::{PipelineError, Stage};
 use super::filter::{Signal, lowpass};
 use crate::dynamics::center_of_mass;
 use crate::model::{Data, JointKind, Model};
-use crate::signal::{FilterWorkspace, ShortRunPolicy};
+use crate::signal::{
+    FilterWorkspace, ShortRunPolicy, first_derivative_into, second_derivative_into,
+};
+
+/// Parameters of [`fuse_com_acceleration`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusionSettings {
+    /// Crossover of the complementary pair (Hz).
+    pub crossover_hz: f64,
+    /// Vertical force above which a plate counts as loaded (N).
+    pub cop_threshold_n: f64,
+    /// Largest low-band disagreement `m |LP(a_markers − a_plates)|` accepted (N).
+    pub max_low_band_force_n: f64,
+}
+
+impl FusionSettings {
+    /// From a pipeline's `[forces] com_fusion_hz` (None when 0: no fusion),
+    /// `cop_threshold_n` and `[residuals] max_force_n`.
+    pub fn from_config(cfg: &super::config::PipelineConfig) -> Option<Self> {
+        (cfg.forces.com_fusion_hz > 0.0).then_some(Self {
+            crossover_hz: cfg.forces.com_fusion_hz,
+            cop_threshold_n: cfg.forces.cop_threshold_n,
+            max_low_band_force_n: cfg.residuals.max_force_n,
+        })
+    }
+}
 
 /// What [`fuse_com_acceleration`] did.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,9 +108,9 @@ impl FusionOutcome {
 }
 
 /// Correct the root's tangent velocity `v` and acceleration `a` (in place) so that the
-/// model's whole-body COM acceleration is the markers' below `crossover_hz` and the
+/// model's whole-body COM acceleration is the markers' below the crossover and the
 /// plates' (`Σ F / m + g`, the `plates` the dynamics applies, through `assignments`)
-/// above it. `q`, `v`, `a` per frame as the dynamics stage takes them (NaN where a
+/// above it (`settings.crossover_hz`). `q`, `v`, `a` per frame as the dynamics stage takes them (NaN where a
 /// frame is invalid; such frames split the runs and stay as they are), sampled at
 /// `rate_hz`. Allocates per trial, not per frame.
 #[allow(clippy::too_many_arguments)]
@@ -92,10 +122,14 @@ pub fn fuse_com_acceleration(
     plates: &[PlateSeries],
     assignments: &[Assignment],
     rate_hz: f64,
-    crossover_hz: f64,
-    cop_threshold_n: f64,
+    settings: &FusionSettings,
     file: &str,
 ) -> Result<FusionOutcome, PipelineError> {
+    let FusionSettings {
+        crossover_hz,
+        cop_threshold_n,
+        max_low_band_force_n,
+    } = *settings;
     let n = q.len();
     if !matches!(model.bodies()[0].joint.kind, JointKind::Free) {
         return Ok(FusionOutcome::skipped(
@@ -158,36 +192,62 @@ pub fn fuse_com_acceleration(
             e[c][k] = d[c];
         }
     }
-    // δa = e − LP(e); δv = I − LP(I) with I the trapezoid integral of e per run.
+    // In the position domain, where a movement's pulse integrates to a ramp and a
+    // constant bias to a parabola, both of which the low-pass with its parabolic end
+    // trend passes exactly (no end effects): E with D²E = e (the double sum
+    // E[k+1] = 2E[k] − E[k−1] + h² e[k] per run, so the pipeline's second difference
+    // returns e), δc = E − LP(E), δv = D δc, δa = D² δc (the pipeline's differences).
+    let f = lowpass(
+        crossover_hz,
+        rate_hz,
+        EndPaddingSetting::Trend,
+        Signal::Motion,
+    )
+    .map_err(|e| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {e}")))?;
     let mut ws = FilterWorkspace::with_capacity(&f, n);
-    let (mut low, mut integral) = (vec![0.0; n], vec![0.0; n]);
+    let (mut low, mut integral, mut dc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut da = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let mut dv = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let dt = 1.0 / rate_hz;
+    let mut low_band = vec![Vector3::zeros(); n];
+    let map = |err| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {err}"));
     for c in 0..3 {
-        let map = |err| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {err}"));
-        f.filtfilt_gaps_into(&e[c], &mut low, &mut ws, ShortRunPolicy::KeepRaw)
-            .map_err(map)?;
-        for k in 0..n {
-            da[c][k] = e[c][k] - low[k];
-        }
-        let mut acc = 0.0;
+        let mut run = 0usize;
         for k in 0..n {
             if !e[c][k].is_finite() {
                 integral[k] = f64::NAN;
-                acc = 0.0;
+                run = 0;
                 continue;
             }
-            if k > 0 && e[c][k - 1].is_finite() {
-                acc += 0.5 * dt * (e[c][k] + e[c][k - 1]);
-            }
-            integral[k] = acc;
+            integral[k] = if run < 2 {
+                0.0
+            } else {
+                2.0 * integral[k - 1] - integral[k - 2] + dt * dt * e[c][k - 1]
+            };
+            run += 1;
         }
         f.filtfilt_gaps_into(&integral, &mut low, &mut ws, ShortRunPolicy::KeepRaw)
             .map_err(map)?;
         for k in 0..n {
-            dv[c][k] = integral[k] - low[k];
+            dc[k] = integral[k] - low[k];
         }
+        first_derivative_into(&dc, dt, &mut dv[c]).map_err(map)?;
+        second_derivative_into(&dc, dt, &mut da[c]).map_err(map)?;
+        for k in 0..n {
+            low_band[k][c] = e[c][k] - da[c][k];
+        }
+    }
+    // The residual force the fused trial will have: m LP(a_markers − a_plates).
+    let (k_max, f_max) = low_band
+        .iter()
+        .map(|x| mass * x.norm())
+        .enumerate()
+        .filter(|(_, f)| f.is_finite())
+        .fold((0, 0.0), |b, (k, f)| if f > b.1 { (k, f) } else { b });
+    if f_max > max_low_band_force_n {
+        return Ok(FusionOutcome::skipped(format!(
+            "motion and plates disagree below {crossover_hz} Hz by {f_max:.0} N at frame {k_max} (> {max_low_band_force_n} N): a support may be unmeasured or a plate wrong"
+        )));
     }
     // Apply as a rigid translation: the free root's tangent is the body twist
     // (linear part in body axes); the world acceleration of its origin is
@@ -223,4 +283,206 @@ pub fn fuse_com_acceleration(
         max_correction_m_s2: max,
         skipped: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::tangent_derivatives;
+    use crate::model::builtin::{Subject, sts13};
+
+    /// A smooth rise-like motion of sts13 (root translating and pitching, hips and
+    /// knees moving), 3 s at 100 Hz, with its tangent derivatives.
+    fn motion(model: &Model) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
+        let n = 300;
+        let q0 = model.neutral();
+        let q: Vec<DVector<f64>> = (0..n)
+            .map(|k| {
+                let t = k as f64 / 100.0;
+                let mut v = DVector::zeros(model.nv());
+                v[0] = 0.3 * (1.0 - (0.8 * t).cos());
+                v[2] = 0.9 + 0.2 * (0.5 * t).sin();
+                v[4] = 0.3 * (1.3 * t).sin();
+                for i in 6..model.nv() {
+                    v[i] = 0.1 * (0.7 * t + i as f64).sin();
+                }
+                model.integrate(&q0, &v, 1.0)
+            })
+            .collect();
+        let (v, a) = tangent_derivatives(model, &q, &vec![true; n], 0.01);
+        (q, v, a)
+    }
+
+    /// COM accelerations of every frame (NaN-free interior).
+    fn com_acc(
+        model: &Model,
+        q: &[DVector<f64>],
+        v: &[DVector<f64>],
+        a: &[DVector<f64>],
+    ) -> Vec<Vector3<f64>> {
+        let mut data = Data::new(model);
+        (0..q.len())
+            .map(|k| {
+                center_of_mass(model, &mut data, &q[k], &v[k], &a[k]);
+                data.com_acceleration_world
+            })
+            .collect()
+    }
+
+    fn plate(force: Vec<Vector3<f64>>) -> PlateSeries {
+        let n = force.len();
+        PlateSeries {
+            name: "FP1".into(),
+            force,
+            moment_origin: vec![Vector3::zeros(); n],
+            corners: None,
+            surface_z: 0.0,
+        }
+    }
+
+    fn settings() -> FusionSettings {
+        FusionSettings {
+            crossover_hz: 1.0,
+            cop_threshold_n: 20.0,
+            max_low_band_force_n: 25.0,
+        }
+    }
+
+    #[test]
+    fn the_com_follows_the_plates_above_the_crossover_and_the_markers_below() {
+        let model = sts13(&Subject::default()).unwrap();
+        let (q, mut v, mut a) = motion(&model);
+        let n = q.len();
+        let m = model.total_mass();
+        let a_m = com_acc(&model, &q, &v, &a);
+        // What the markers missed: a 6 Hz burst of 1 m/s² around 1.5 s (high band),
+        // and a plate bias of 0.1 m/s² (the low band, e.g. a 1 % mass error).
+        let pulse = |k: usize| {
+            let t = k as f64 / 100.0 - 1.5;
+            Vector3::new(1.0, 0.0, 0.5)
+                * (std::f64::consts::TAU * 6.0 * t).sin()
+                * (-(t / 0.15).powi(2)).exp()
+        };
+        let bias = Vector3::new(0.0, 0.0, 0.1);
+        let force: Vec<Vector3<f64>> = (0..n)
+            .map(|k| m * (a_m[k] + pulse(k) + bias - model.gravity()))
+            .collect();
+        let plates = [plate(force)];
+        let asg = [Assignment {
+            plate: 0,
+            body: Some(model.body_index("foot_l").unwrap()),
+            how: "given",
+            evidence: vec![],
+        }];
+        let out = fuse_com_acceleration(
+            &model,
+            &q,
+            &mut v,
+            &mut a,
+            &plates,
+            &asg,
+            100.0,
+            &settings(),
+            "test",
+        )
+        .unwrap();
+        assert!(out.skipped.is_none(), "{out:?}");
+        assert_eq!(out.corrected_frames, n);
+        let a_f = com_acc(&model, &q, &v, &a);
+        // The pulse is recovered, the bias is not followed (away from the ends).
+        let (mut se, mut sp) = (0.0, 0.0);
+        for k in 50..n - 50 {
+            se += (a_f[k] - a_m[k] - pulse(k)).norm_squared();
+            sp += pulse(k).norm_squared();
+        }
+        let rel = (se / sp).sqrt();
+        assert!(rel < 0.05, "pulse recovered to {rel:.3} of its RMS");
+        // The residual force m a_COM − ΣF − m g is the low band only: −m·bias.
+        for k in 50..n - 50 {
+            let r = m * a_f[k] - plates[0].force[k] - m * model.gravity();
+            assert!(
+                (r + m * bias).norm() < 0.1 * m * 0.1 + 0.15 * m * pulse(k).norm(),
+                "frame {k}: {r}"
+            );
+        }
+    }
+
+    #[test]
+    fn exact_data_are_unchanged_and_disagreeing_or_unassigned_loads_are_refused() {
+        let model = sts13(&Subject::default()).unwrap();
+        let (q, v0, a0) = motion(&model);
+        let n = q.len();
+        let m = model.total_mass();
+        let a_m = com_acc(&model, &q, &v0, &a0);
+        let body = Some(model.body_index("foot_l").unwrap());
+        let asg = |body| Assignment {
+            plate: 0,
+            body,
+            how: "given",
+            evidence: vec![],
+        };
+        // Exact loads: nothing to correct.
+        let exact = [plate(
+            (0..n).map(|k| m * (a_m[k] - model.gravity())).collect(),
+        )];
+        let (mut v, mut a) = (v0.clone(), a0.clone());
+        let out = fuse_com_acceleration(
+            &model,
+            &q,
+            &mut v,
+            &mut a,
+            &exact,
+            &[asg(body)],
+            100.0,
+            &settings(),
+            "t",
+        )
+        .unwrap();
+        assert!(out.max_correction_m_s2 < 1e-6, "{out:?}");
+        // A missing support of 200 N under the markers' motion: refused, unchanged.
+        let short = [plate(
+            (0..n)
+                .map(|k| m * (a_m[k] - model.gravity()) - Vector3::new(0.0, 0.0, 200.0))
+                .collect(),
+        )];
+        let out = fuse_com_acceleration(
+            &model,
+            &q,
+            &mut v,
+            &mut a,
+            &short,
+            &[asg(body)],
+            100.0,
+            &settings(),
+            "t",
+        )
+        .unwrap();
+        assert!(
+            out.skipped.as_deref().unwrap().contains("disagree"),
+            "{out:?}"
+        );
+        // A loaded plate applied to no body: refused.
+        let out = fuse_com_acceleration(
+            &model,
+            &q,
+            &mut v,
+            &mut a,
+            &exact,
+            &[asg(None)],
+            100.0,
+            &settings(),
+            "t",
+        )
+        .unwrap();
+        assert!(
+            out.skipped.as_deref().unwrap().contains("not applied"),
+            "{out:?}"
+        );
+        assert!(
+            v.iter()
+                .zip(&v0)
+                .chain(a.iter().zip(&a0))
+                .all(|(x, y)| (x - y).norm() < 1e-6)
+        );
+    }
 }

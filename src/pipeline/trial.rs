@@ -393,22 +393,12 @@ pub fn solve_prepared(
     }
     // Plate-informed COM acceleration (`[forces] com_fusion_hz`).
     let (mut v, mut a) = (v, a);
-    if cfg.forces.com_fusion_hz > 0.0 {
-        let fx = cfg.forces.com_fusion_hz;
-        let (q, thr) = (&solved.trajectory.q, cfg.forces.cop_threshold_n);
+    if let Some(set) = super::com_fusion::FusionSettings::from_config(cfg) {
+        let (q, asg) = (&solved.trajectory.q, &assignments);
         let f = super::com_fusion::fuse_com_acceleration(
-            model,
-            q,
-            &mut v,
-            &mut a,
-            &plates,
-            &assignments,
-            fs,
-            fx,
-            thr,
-            file,
+            model, q, &mut v, &mut a, &plates, asg, fs, &set, file,
         )?;
-        notes.push(f.note(fx));
+        notes.push(f.note(set.crossover_hz));
     }
     // Dynamics.
     let dynamics = times.time(Stage::Dynamics, || {

@@ -7,11 +7,13 @@
 //!   the joints that carry the rise (hips, knees, ankles, lumbar); the neck and arm
 //!   joints (peaks of 1–13 N·m) are held to 0.35 N·m or 5 % of their peak RMS,
 //!   whichever is larger (issue 14's arm swing raised their peaks from 1–9 N·m).
-//! * Root residual at the noise floor: without marker noise the residual force stays
-//!   below 0.5 % of body weight RMS and 20 N peak (the raw seat frame under the 20 N
-//!   threshold at seat-off is zeroed), so what remains with noise is noise; with noise
-//!   it is no larger at the trial ends than in the middle (no filter end effects), with
-//!   the peak under the OpenSim checklist's 25 N on the slow rises (fast: see below).
+//! * Root residual at the noise floor (the default COM fusion, `[forces]
+//!   com_fusion_hz`): without marker noise the residual force stays below 0.1 % of
+//!   body weight RMS and 0.5 % peak (the raw seat frame under the 20 N threshold at
+//!   seat-off is zeroed; through the fusion's 1 Hz low band that is ≤ 0.6 N), so what
+//!   remains with noise is noise; with noise it is no larger at the trial ends than in
+//!   the middle (no filter end effects), with the peak under the OpenSim checklist's
+//!   25 N on every rise.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -218,23 +220,18 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
         let (r_end, r_mid) = (rms(&ends), rms(&f[k..n - k]));
         let peak = f.iter().copied().fold(0.0, f64::max);
         eprintln!(
-            "{trial}: residual force RMS {:.1} N (ends {r_end:.1}, middle {r_mid:.1}), peak {peak:.1} N",
+            "{trial}: residual force RMS {:.2} N (ends {r_end:.2}, middle {r_mid:.2}), peak {peak:.2} N",
             rms(&f)
         );
         assert!(
             r_end <= 1.5 * r_mid,
-            "{trial}: ends {r_end:.1} N vs middle {r_mid:.1} N"
+            "{trial}: ends {r_end:.2} N vs middle {r_mid:.2} N"
         );
-        // OpenSim's checklist (25 N) holds for the slow rises. On the fast ones the
-        // COM braking pulse just after seat-off is in the (20 Hz) plates but below
-        // what the GCV spline resolves in 1.5 mm of marker noise: the residual peaks
-        // there at 55–81 N (docs/validation.md, issue 14 section; not met).
-        let limit = if trial.starts_with("fast") {
-            0.12 * 75.0 * 9.80665
-        } else {
-            25.0
-        };
-        assert!(peak <= limit, "{trial}: peak residual force {peak:.1} N");
+        // OpenSim's checklist (25 N). Before the COM fusion (`[forces]
+        // com_fusion_hz`) the fast rises' COM braking pulse, in the 20 Hz plates but
+        // below what the GCV spline resolves in 1.5 mm of marker noise, left 55–81 N
+        // at seat-off.
+        assert!(peak <= 25.0, "{trial}: peak residual force {peak:.1} N");
         sum_end += r_end * r_end;
         sum_mid += r_mid * r_mid;
     }
@@ -281,13 +278,14 @@ fn synthetic_sts_torques_are_recovered_within_two_percent_of_peak() {
 }
 
 #[test]
-fn synthetic_sts_root_residual_without_noise_is_below_half_a_percent_of_body_weight_rms() {
+fn synthetic_sts_root_residual_without_noise_is_below_a_tenth_of_a_percent_of_body_weight_rms() {
     // What the pipeline itself adds (the seat load's last raw frame under the unloaded
     // threshold, zeroed; the smoothing of the motion; IK): with noise-free markers the
-    // root residual is the systematic part, and it must be small against the ~1–1.7 %
-    // BW RMS that 1.5 mm of marker noise leaves — then the noisy residual is at the
-    // noise floor. Its peak is bounded by the 20 N threshold: with the `sts` plates at
-    // 20 Hz (issue 14) the zeroed frame is no longer smeared below 2 N as at 4 Hz.
+    // root residual is the systematic part. With the COM fusion the residual force is
+    // the low band (below 1 Hz) of the disagreement of motion and loads, and the
+    // zeroed frame (< 20 N for 0.01 s) contributes at most 20 N · h · 2.22 f_d ≈ 0.55 N
+    // there (f_d = 1.25 Hz, the low-pass's design cut-off): RMS ≤ 0.1 % BW, peak
+    // ≤ 0.5 % BW (the bounds before issue 14, at 4 Hz).
     let dir = synth_and_run("clean", 0.0);
     let bw = 75.0 * 9.80665;
     for trial in TRIALS {
@@ -299,7 +297,7 @@ fn synthetic_sts_root_residual_without_noise_is_below_half_a_percent_of_body_wei
             100.0 * peak / bw
         );
         assert!(
-            rms(&f) <= 0.005 * bw && peak <= 20.0,
+            rms(&f) <= 0.001 * bw && peak <= 0.005 * bw,
             "{trial}: RMS {:.2} N, peak {peak:.2} N",
             rms(&f)
         );
