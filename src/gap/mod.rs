@@ -165,9 +165,12 @@ impl GapSession {
     /// Solve `trials` (name, file label, recording) with `context` through the
     /// in-memory pipeline (plate loads from each recording).
     pub fn solve(
-        context: GapContext,
+        mut context: GapContext,
         trials: &[(String, String, &Trial)],
     ) -> Result<Self, GapError> {
+        // The diagnosis reads the disagreement of motion and loads; the COM fusion
+        // (`pipeline::com_fusion`) would move its high band into the kinematics.
+        context.pipeline.forces.com_fusion_hz = 0.0;
         if trials.is_empty() {
             return Err(GapError::Input("the session has no trial".into()));
         }

@@ -197,13 +197,6 @@ pub fn fuse_com_acceleration(
     // trend passes exactly (no end effects): E with D²E = e (the double sum
     // E[k+1] = 2E[k] − E[k−1] + h² e[k] per run, so the pipeline's second difference
     // returns e), δc = E − LP(E), δv = D δc, δa = D² δc (the pipeline's differences).
-    let f = lowpass(
-        crossover_hz,
-        rate_hz,
-        EndPaddingSetting::Trend,
-        Signal::Motion,
-    )
-    .map_err(|e| PipelineError::trial(file, Stage::Dynamics, format!("COM fusion: {e}")))?;
     let mut ws = FilterWorkspace::with_capacity(&f, n);
     let (mut low, mut integral, mut dc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut da = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
