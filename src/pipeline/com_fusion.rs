@@ -29,7 +29,7 @@
 //!   the diagnosis of plate errors (`biodyn gap`) must not rely on the residual force
 //!   above the crossover of a fused trial.
 //!
-//! Preconditions: a free root and every loaded plate assigned to a body (an unassigned
+//! Preconditions: runs of valid frames at least two crossover periods long; a free root and every loaded plate assigned to a body (an unassigned
 //! load, or a support that is not measured, would be read as a COM acceleration).
 //! A support that is not measured (a seat without a plate, hands on a rail) shows as a
 //! low-band disagreement: the fused trial's residual force `m LP(a_markers −
@@ -191,6 +191,23 @@ pub fn fuse_com_acceleration(
         for c in 0..3 {
             e[c][k] = d[c];
         }
+    }
+    // A run shorter than two crossover periods is all end: the low-pass's end trends
+    // (one period each) overlap and the low band is extrapolated, not measured. Such
+    // runs are left uncorrected.
+    let min_run = (2.0 * rate_hz / crossover_hz).ceil() as usize;
+    let runs: Vec<std::ops::Range<usize>> = crate::signal::finite_runs(&e[0]).collect();
+    for r in runs {
+        if r.len() < min_run {
+            for c in 0..3 {
+                e[c][r.clone()].fill(f64::NAN);
+            }
+        }
+    }
+    if e[0].iter().all(|x| !x.is_finite()) {
+        return Ok(FusionOutcome::skipped(format!(
+            "no run of valid frames is two crossover periods ({min_run} frames) long"
+        )));
     }
     // In the position domain, where a movement's pulse integrates to a ramp and a
     // constant bias to a parabola, both of which the low-pass with its parabolic end
