@@ -12,7 +12,9 @@
 //! * Root residual at the noise floor (with the default COM fusion, `[forces]
 //!   com_fusion_hz`): the noise-free residual (the method's own bias) ≤ 0.1 % BW RMS
 //!   and 0.5 % BW peak and below what 1.5 mm of marker noise adds to the same trial
-//!   (RMS of r_noisy − r_clean); the noisy peak within the OpenSim checklist's 25 N.
+//!   (RMS of r_noisy − r_clean), which in turn stays within the bound that the COM
+//!   position error through the fusion's low band implies (Parseval); the noisy peak
+//!   within the OpenSim checklist's 25 N.
 //! * Not met (asserted with the noise's own scatter instead): the lumbar peak of noisy
 //!   rises, −1.6 … −3.4 % (seeds 1–3; −1.8 … −4.3 % before the COM fusion) against
 //!   3 % (docs/validation.md, issue 14 section).
@@ -171,9 +173,11 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
             //   the crossover's low-pass (f_d = f_c/0.802 its design cut-off), plus the
             //   O(h²) of the tangent differences: ≤ 0.1 % BW RMS, ≤ 0.5 % BW peak;
             // * the bias below the noise's part (the noisy residual is noise-dominated);
+            // * the noise part within its Parseval bound: r_noisy − r_clean =
+            //   m·LP(D²e) with e the COM position error the noise causes, and the
+            //   low-pass G = 1/(1 + (f/f_d)⁴) times (2πf)² is at most (2π f_d)²/2, so
+            //   its RMS ≤ m (2π f_d)²/2 · RMS(e);
             // * the checklist's 25 N peak with noise (OpenSim, Hicks et al. 2015).
-            // Reported, not asserted: the linear Parseval bound m (2π f_d)²/2 · RMS(e)
-            // of the noise part, e the COM position error the noise causes.
             let m = 75.0;
             let fd = clean.crossover_hz / 0.802;
             let gain = (std::f64::consts::TAU * fd).powi(2) / 2.0;
@@ -211,13 +215,15 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
             if !(clean.residual_rms_n <= 0.001 * bw
                 && clean.residual_peak_n <= 0.005 * bw
                 && clean.residual_rms_n <= noise_part
+                && noise_part <= m * gain * com_err
                 && noisy.residual_peak_n <= 25.0)
             {
                 failures.push(format!(
-                    "{} {rise_s} s seed {seed}: noise-free residual RMS {:.2} N, peak {:.2} N; noise part {noise_part:.2} N; noisy peak {:.1} N",
+                    "{} {rise_s} s seed {seed}: noise-free residual RMS {:.2} N, peak {:.2} N; noise part {noise_part:.2} N (bound {:.2} N); noisy peak {:.1} N",
                     condition.name(),
                     clean.residual_rms_n,
                     clean.residual_peak_n,
+                    m * gain * com_err,
                     noisy.residual_peak_n
                 ));
             }
