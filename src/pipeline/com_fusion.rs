@@ -303,7 +303,9 @@ mod tests {
 
     /// A smooth rise-like motion of sts13 (root translating and pitching, hips and
     /// knees moving), 3 s at 100 Hz, with its tangent derivatives.
-    fn motion(model: &Model) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
+    type Series = Vec<DVector<f64>>;
+
+    fn motion(model: &Model) -> (Series, Series, Series) {
         let n = 300;
         let q0 = model.neutral();
         let q: Vec<DVector<f64>> = (0..n)
