@@ -81,6 +81,8 @@ pub struct FusionOutcome {
     pub rms_correction_m_s2: f64,
     /// See [`FusionOutcome::rms_correction_m_s2`].
     pub max_correction_m_s2: f64,
+    /// Largest root translation `|δc|` added to the configuration (m).
+    pub max_position_correction_m: f64,
     /// Why nothing was corrected, when nothing was.
     pub skipped: Option<String>,
 }
@@ -91,6 +93,7 @@ impl FusionOutcome {
             corrected_frames: 0,
             rms_correction_m_s2: 0.0,
             max_correction_m_s2: 0.0,
+            max_position_correction_m: 0.0,
             skipped: Some(why),
         }
     }
@@ -100,14 +103,18 @@ impl FusionOutcome {
         match &self.skipped {
             Some(why) => format!("COM fusion not applied: {why}"),
             None => format!(
-                "COM fusion at {crossover_hz} Hz: root acceleration corrected on {} frames by {:.3} m/s² RMS (max {:.3} m/s²) so that the COM acceleration above the crossover follows the plates",
-                self.corrected_frames, self.rms_correction_m_s2, self.max_correction_m_s2
+                "COM fusion at {crossover_hz} Hz: root acceleration corrected on {} frames by {:.3} m/s² RMS (max {:.3} m/s²; root translation moved by at most {:.1} mm) so that the COM acceleration above the crossover follows the plates; the kinematics, com, joint and residual tables carry the fused motion (the marker_fit table the unfused IK)",
+                self.corrected_frames,
+                self.rms_correction_m_s2,
+                self.max_correction_m_s2,
+                1e3 * self.max_position_correction_m
             ),
         }
     }
 }
 
-/// Correct the root's tangent velocity `v` and acceleration `a` (in place) so that the
+/// Correct the root's translation in `q`, its tangent velocity `v` and acceleration `a`
+/// (in place, one rigid translation `δc(t)` of the whole body) so that the
 /// model's whole-body COM acceleration is the markers' below the crossover and the
 /// plates' (`Σ F / m + g`, the `plates` the dynamics applies, through `assignments`)
 /// above it (`settings.crossover_hz`). `q`, `v`, `a` per frame as the dynamics stage takes them (NaN where a
@@ -116,7 +123,7 @@ impl FusionOutcome {
 #[allow(clippy::too_many_arguments)]
 pub fn fuse_com_acceleration(
     model: &Model,
-    q: &[DVector<f64>],
+    q: &mut [DVector<f64>],
     v: &mut [DVector<f64>],
     a: &mut [DVector<f64>],
     plates: &[PlateSeries],
@@ -215,7 +222,8 @@ pub fn fuse_com_acceleration(
     // E[k+1] = 2E[k] − E[k−1] + h² e[k] per run, so the pipeline's second difference
     // returns e), δc = E − LP(E), δv = D δc, δa = D² δc (the pipeline's differences).
     let mut ws = FilterWorkspace::with_capacity(&f, n);
-    let (mut low, mut integral, mut dc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut low, mut integral) = (vec![0.0; n], vec![0.0; n]);
+    let mut dc = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let mut da = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let mut dv = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     let dt = 1.0 / rate_hz;
@@ -239,10 +247,10 @@ pub fn fuse_com_acceleration(
         f.filtfilt_gaps_into(&integral, &mut low, &mut ws, ShortRunPolicy::KeepRaw)
             .map_err(map)?;
         for k in 0..n {
-            dc[k] = integral[k] - low[k];
+            dc[c][k] = integral[k] - low[k];
         }
-        first_derivative_into(&dc, dt, &mut dv[c]).map_err(map)?;
-        second_derivative_into(&dc, dt, &mut da[c]).map_err(map)?;
+        first_derivative_into(&dc[c], dt, &mut dv[c]).map_err(map)?;
+        second_derivative_into(&dc[c], dt, &mut da[c]).map_err(map)?;
         for k in 0..n {
             low_band[k][c] = e[c][k] - da[c][k];
         }
@@ -263,14 +271,26 @@ pub fn fuse_com_acceleration(
     // (linear part in body axes); the world acceleration of its origin is
     // R (a_lin + ω × v_lin), so adding δv to the world velocity and δa to the world
     // acceleration takes v_lin += Rᵀ δv, a_lin += Rᵀ (δa − ω_w × δv).
-    let iv = model.bodies()[0].joint.idx_v;
-    let (mut se, mut max, mut count) = (0.0, 0.0f64, 0usize);
+    // The position moves by δc too (the root's translation is in world axes), so q, v
+    // and a stay one trajectory: lever arms, COM and COP use the fused position.
+    let (iq, iv) = (model.bodies()[0].joint.idx_q, model.bodies()[0].joint.idx_v);
+    let (mut se, mut max, mut count, mut max_dc) = (0.0, 0.0f64, 0usize, 0.0f64);
     for k in 0..n {
         let dak = Vector3::new(da[0][k], da[1][k], da[2][k]);
         let dvk = Vector3::new(dv[0][k], dv[1][k], dv[2][k]);
-        if !(dak.iter().chain(dvk.iter()).all(|x| x.is_finite())) {
+        let dck = Vector3::new(dc[0][k], dc[1][k], dc[2][k]);
+        if !(dak
+            .iter()
+            .chain(dvk.iter())
+            .chain(dck.iter())
+            .all(|x| x.is_finite()))
+        {
             continue;
         }
+        for c in 0..3 {
+            q[k][iq + c] += dck[c];
+        }
+        max_dc = max_dc.max(dck.norm());
         let r = root_rot[k];
         let w_world = r * Vector3::new(v[k][iv + 3], v[k][iv + 4], v[k][iv + 5]);
         let dv_body = r.transpose() * dvk;
@@ -291,6 +311,7 @@ pub fn fuse_com_acceleration(
             0.0
         },
         max_correction_m_s2: max,
+        max_position_correction_m: max_dc,
         skipped: None,
     })
 }
@@ -363,7 +384,7 @@ mod tests {
     #[test]
     fn the_com_follows_the_plates_above_the_crossover_and_the_markers_below() {
         let model = sts13(&Subject::default()).unwrap();
-        let (q, mut v, mut a) = motion(&model);
+        let (mut q, mut v, mut a) = motion(&model);
         let n = q.len();
         let m = model.total_mass();
         let a_m = com_acc(&model, &q, &v, &a);
@@ -388,7 +409,7 @@ mod tests {
         }];
         let out = fuse_com_acceleration(
             &model,
-            &q,
+            &mut q,
             &mut v,
             &mut a,
             &plates,
@@ -422,7 +443,7 @@ mod tests {
     #[test]
     fn exact_data_are_unchanged_and_disagreeing_or_unassigned_loads_are_refused() {
         let model = sts13(&Subject::default()).unwrap();
-        let (q, v0, a0) = motion(&model);
+        let (mut q, v0, a0) = motion(&model);
         let n = q.len();
         let m = model.total_mass();
         let a_m = com_acc(&model, &q, &v0, &a0);
@@ -440,7 +461,7 @@ mod tests {
         let (mut v, mut a) = (v0.clone(), a0.clone());
         let out = fuse_com_acceleration(
             &model,
-            &q,
+            &mut q,
             &mut v,
             &mut a,
             &exact,
@@ -459,7 +480,7 @@ mod tests {
         )];
         let out = fuse_com_acceleration(
             &model,
-            &q,
+            &mut q,
             &mut v,
             &mut a,
             &short,
@@ -476,7 +497,7 @@ mod tests {
         // A loaded plate applied to no body: refused.
         let out = fuse_com_acceleration(
             &model,
-            &q,
+            &mut q,
             &mut v,
             &mut a,
             &exact,

@@ -394,7 +394,7 @@ pub fn solve_prepared(
     // Plate-informed COM acceleration (`[forces] com_fusion_hz`).
     let (mut v, mut a) = (v, a);
     if let Some(set) = super::com_fusion::FusionSettings::from_config(cfg) {
-        let (q, asg) = (&solved.trajectory.q, &assignments);
+        let (q, asg) = (&mut solved.trajectory.q, &assignments);
         let f = super::com_fusion::fuse_com_acceleration(
             model, q, &mut v, &mut a, &plates, asg, fs, &set, file,
         )?;
