@@ -1,70 +1,198 @@
 //! Composite-rigid-body algorithm: the joint-space mass matrix.
+//!
+//! Tour: one forward sweep computes the parent placements (no world placements, no
+//! constant motion subspaces); one backward sweep, per body `i`, forms
+//! `F = I^c_i S_i` for its joint, writes the diagonal block `S_iᵀ F`, carries `F` up
+//! the chain with the force transforms `ᵖX_j*` writing `S_pᵀ F` for each ancestor
+//! `p` (and its transpose), and adds `ᵖX_i I^c_i` to the parent's composite inertia.
+//! Composite inertias are kept about each body's origin ([`InertiaAtOrigin`]: sums
+//! are additions, a change of frame needs no division); the joint kinds with a
+//! constant subspace (free, spherical, revolute) take `F` and `S_pᵀ F` straight from
+//! those fields — a spherical joint's `F` is `[−[h]×; I_o]`, its diagonal block `I_o`.
+//! The loops run over a compile-time column count (1, 2, 3 or 6).
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::kinematics::placements_step;
-use crate::model::{Data, Model};
-use crate::spatial::Force;
+use crate::kinematics::placements_only_step;
+use crate::model::{Data, JointKind, Model};
+use crate::spatial::{Force, InertiaAtOrigin, Motion};
 
 /// Joint-space mass matrix `M(q)` (full symmetric, nv × nv), stored in
-/// `data.mass_matrix`. Also leaves subtree inertias in `data.composite`.
+/// `data.mass_matrix`. Also leaves subtree inertias in `data.composite` (body frames)
+/// and the parent placements in `data.parent_m_body`; world placements
+/// (`data.world_m_body`) are not updated — run forward kinematics if you need them.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMatrix<f64> {
     assert_eq!(q.len(), model.nq(), "q has the wrong length");
     let qs = q.as_slice();
     let nb = model.nbodies();
     for i in 0..nb {
-        placements_step(model, data, i, qs);
-        data.composite[i] = model.bodies[i].inertia;
+        placements_only_step(model, data, i, qs, false);
+        data.composite_origin[i] = InertiaAtOrigin::from_inertia(&model.bodies[i].inertia);
     }
     // Only the entries of a joint and its ancestors are written; the rest are
-    // structural zeros from `Data::new` (the field is private to keep them so). Zeroing
-    // the whole 42 × 42 matrix and its bounds-checked (r, c) index were 60 % of the
-    // instructions (callgrind); the writes below index the column-major slice.
-    let n = model.nv();
-    let mut col = [0.0; 6];
+    // structural zeros from `Data::new` (the field is private to keep them so).
     for i in (0..nb).rev() {
-        let ji = &model.bodies[i].joint;
-        let mut f = [Force::ZERO; 6];
-        for k in 0..ji.nv() {
-            f[k] = data.composite[i].mul_motion(&data.subspace[i][k]);
-            project(model, data, i, &f[k], &mut col);
-            let m = data.mass_matrix.as_mut_slice();
-            let c0 = (ji.idx_v + k) * n + ji.idx_v;
-            m[c0..c0 + ji.nv()].copy_from_slice(&col[..ji.nv()]);
-        }
-        // Walk up the tree carrying the columns of this joint.
-        let mut j = i;
-        while let Some(p) = model.bodies[j].parent {
-            let jp = &model.bodies[p].joint;
-            for fk in f.iter_mut().take(ji.nv()) {
-                *fk = data.parent_m_body[j].act_force(fk);
-            }
-            for k in 0..ji.nv() {
-                project(model, data, p, &f[k], &mut col);
-                let m = data.mass_matrix.as_mut_slice();
-                let (r, c) = (jp.idx_v, ji.idx_v + k);
-                m[c * n + r..c * n + r + jp.nv()].copy_from_slice(&col[..jp.nv()]);
-                for (l, &x) in col.iter().enumerate().take(jp.nv()) {
-                    m[(r + l) * n + c] = x;
-                }
-            }
-            j = p;
+        match model.bodies[i].joint.nv() {
+            1 => joint_columns::<1>(model, data, i),
+            2 => joint_columns::<2>(model, data, i),
+            3 => joint_columns::<3>(model, data, i),
+            6 => joint_columns::<6>(model, data, i),
+            _ => {}
         }
         if let Some(p) = model.bodies[i].parent {
-            let c = data.composite[i].transformed(&data.parent_m_body[i]);
-            data.composite[p] = data.composite[p].add(&c);
+            let c = data.composite_origin[i].transformed(&data.parent_m_body[i]);
+            data.composite_origin[p] += c;
         }
+    }
+    for (out, c) in data.composite.iter_mut().zip(&data.composite_origin) {
+        *out = c.to_inertia();
     }
     &data.mass_matrix
 }
 
-/// `S_iᵀ f` into `out`, through the constant-subspace fast path when possible.
+/// The `N` columns of `M` belonging to body `i`'s joint (its diagonal block and the
+/// blocks of all its ancestors, mirrored into the rows).
 #[inline(always)]
-fn project(model: &Model, data: &Data, i: usize, f: &Force, out: &mut [f64; 6]) {
-    let j = &model.bodies[i].joint;
-    if !j.kind.constant_subspace_project(f, out) {
-        for (l, o) in out.iter_mut().enumerate().take(j.nv()) {
-            *o = data.subspace[i][l].dot(f);
+fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
+    let n = model.nv();
+    let ji = &model.bodies[i].joint;
+    let c0 = ji.idx_v;
+    let mut f = [Force::ZERO; 6];
+    subspace_forces::<N>(
+        &ji.kind,
+        &data.subspace[i],
+        &data.composite_origin[i],
+        &mut f,
+    );
+    let m = data.mass_matrix.as_mut_slice();
+    // blk[k][l] = s_lᵀ f_k: column k of the block, row l.
+    let mut blk = [[0.0; 6]; 6];
+    project_block::<N>(&ji.kind, &data.subspace[i], &f, &mut blk);
+    for (k, bk) in blk.iter().enumerate().take(N) {
+        m[(c0 + k) * n + c0..][..N].copy_from_slice(&bk[..N]);
+    }
+    // Walk up the tree carrying the columns of this joint.
+    let mut j = i;
+    while let Some(p) = model.bodies[j].parent {
+        let x = &data.parent_m_body[j];
+        for fk in f.iter_mut().take(N) {
+            *fk = x.act_force(fk);
+        }
+        let jp = &model.bodies[p].joint;
+        let (r, np) = (jp.idx_v, jp.nv());
+        project_block::<N>(&jp.kind, &data.subspace[p], &f, &mut blk);
+        match np {
+            1 => write_block::<N, 1>(m, n, r, c0, &blk),
+            2 => write_block::<N, 2>(m, n, r, c0, &blk),
+            3 => write_block::<N, 3>(m, n, r, c0, &blk),
+            6 => write_block::<N, 6>(m, n, r, c0, &blk),
+            _ => {}
+        }
+        j = p;
+    }
+}
+
+/// The `NP × N` block `blk` at rows `r..`, columns `c..` of the column-major `m`
+/// (leading dimension `n`) and its mirror at rows `c..`, columns `r..`, both written
+/// as contiguous column pieces.
+#[inline(always)]
+fn write_block<const N: usize, const NP: usize>(
+    m: &mut [f64],
+    n: usize,
+    r: usize,
+    c: usize,
+    blk: &[[f64; 6]; 6],
+) {
+    for (k, bk) in blk.iter().enumerate().take(N) {
+        m[(c + k) * n + r..][..NP].copy_from_slice(&bk[..NP]);
+    }
+    for l in 0..NP {
+        let dst: &mut [f64; N] = (&mut m[(r + l) * n + c..][..N]).try_into().unwrap();
+        for (d, bk) in dst.iter_mut().zip(blk) {
+            *d = bk[l];
+        }
+    }
+}
+
+/// `blk[k][l] = s_lᵀ f_k` for the columns `s_l` of a joint's subspace and the `N`
+/// forces `f_k`; the constant subspaces read the force fields directly.
+#[inline(always)]
+fn project_block<const N: usize>(
+    kind: &JointKind,
+    s: &[Motion; 6],
+    f: &[Force; 6],
+    blk: &mut [[f64; 6]; 6],
+) {
+    match kind {
+        JointKind::Spherical => {
+            for (b, fk) in blk.iter_mut().zip(f).take(N) {
+                b[..3].copy_from_slice(fk.n.as_slice());
+            }
+        }
+        JointKind::Free => {
+            for (b, fk) in blk.iter_mut().zip(f).take(N) {
+                b[..3].copy_from_slice(fk.f.as_slice());
+                b[3..].copy_from_slice(fk.n.as_slice());
+            }
+        }
+        JointKind::Revolute { axis } => {
+            for (b, fk) in blk.iter_mut().zip(f).take(N) {
+                b[0] = axis.dot(&fk.n);
+            }
+        }
+        _ => {
+            for (b, fk) in blk.iter_mut().zip(f).take(N) {
+                for (bl, sl) in b.iter_mut().zip(s).take(kind.nv()) {
+                    *bl = sl.dot(fk);
+                }
+            }
+        }
+    }
+}
+
+/// `F = I S` for the first `N` subspace columns of a joint, `I` about the body origin.
+#[inline(always)]
+fn subspace_forces<const N: usize>(
+    kind: &JointKind,
+    s: &[Motion; 6],
+    c: &InertiaAtOrigin,
+    out: &mut [Force; 6],
+) {
+    let h = &c.first_moment;
+    let io = &c.rot_origin;
+    // A rotation about e_k: f = e_k × h, n = I_o e_k.
+    let ang = |k: usize| {
+        let f = match k {
+            0 => nalgebra::Vector3::new(0.0, -h.z, h.y),
+            1 => nalgebra::Vector3::new(h.z, 0.0, -h.x),
+            _ => nalgebra::Vector3::new(-h.y, h.x, 0.0),
+        };
+        Force::new(f, io.column(k).into_owned())
+    };
+    match kind {
+        JointKind::Spherical => {
+            for (k, o) in out.iter_mut().enumerate().take(3) {
+                *o = ang(k);
+            }
+        }
+        JointKind::Free => {
+            // A translation along e_k: f = m e_k, n = h × e_k.
+            for k in 0..3 {
+                let a = ang(k);
+                let mut f = nalgebra::Vector3::zeros();
+                f[k] = c.mass;
+                out[k] = Force::new(f, -a.f);
+                out[3 + k] = a;
+            }
+        }
+        JointKind::Revolute { axis } => {
+            let a = axis.into_inner();
+            out[0] = Force::new(a.cross(h), io * a);
+        }
+        _ => {
+            for (o, sk) in out.iter_mut().zip(s).take(N) {
+                *o = c.mul_motion(sk);
+            }
         }
     }
 }

@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
 
 use super::Model;
-use crate::spatial::{Force, Inertia, Motion, Transform};
+use crate::spatial::{Force, Inertia, InertiaAtOrigin, Motion, Transform};
 
 /// Work space and results for one [`Model`]; create one per thread.
 ///
@@ -44,6 +44,8 @@ pub struct Data {
     pub ddq: DVector<f64>,
     /// Composite (subtree) inertias in body frames (CRBA).
     pub composite: Vec<Inertia>,
+    /// The same composite inertias about each body's origin (CRBA's working form).
+    pub(crate) composite_origin: Vec<InertiaAtOrigin>,
     /// Articulated-body inertias (ABA).
     pub(crate) art_inertia: Vec<Matrix6<f64>>,
     /// Articulated bias forces (ABA).
@@ -96,6 +98,7 @@ impl Data {
             mass_matrix: DMatrix::zeros(nv, nv),
             ddq: DVector::zeros(nv),
             composite: vec![Inertia::ZERO; nb],
+            composite_origin: vec![InertiaAtOrigin::ZERO; nb],
             art_inertia: vec![Matrix6::zeros(); nb],
             art_bias: vec![Force::ZERO; nb],
             aba_w: vec![[Vector6::zeros(); 6]; nb],

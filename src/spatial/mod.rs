@@ -12,6 +12,9 @@
 //! * [`Inertia`] — a rigid-body spatial inertia stored as mass, centre of mass and
 //!   rotational inertia about the centre of mass; exact composition (parallel axis)
 //!   and change of frame.
+//! * [`InertiaAtOrigin`] — the same inertia as mass, first moment and rotational
+//!   inertia about the frame origin: sums are additions and a change of frame needs no
+//!   division (the composite-rigid-body algorithm's form).
 //! * [`EulerSequence`] — Cardan-angle views of rotations (output only).
 //! * [`so3`] — exponential and logarithm maps on SO(3) and SE(3) used by the Lie-group
 //!   joints.
@@ -22,6 +25,7 @@ pub mod euler;
 mod force;
 mod inertia;
 mod motion;
+mod origin_inertia;
 pub mod so3;
 mod transform;
 
@@ -29,6 +33,7 @@ pub use euler::EulerSequence;
 pub use force::Force;
 pub use inertia::Inertia;
 pub use motion::Motion;
+pub use origin_inertia::InertiaAtOrigin;
 pub use transform::Transform;
 pub(crate) use transform::mat3_mul;
 
