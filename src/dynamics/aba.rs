@@ -2,9 +2,9 @@
 
 use nalgebra::{DVector, Matrix2, Matrix3, Matrix6, Vector3, Vector6};
 
-use crate::kinematics::{joint_velocity, placements_step};
+use crate::kinematics::{joint_velocity, placements_only_step};
 use crate::model::{Data, JointKind, Model};
-use crate::spatial::{Force, Motion, mat3_mul, skew};
+use crate::spatial::{Force, InertiaAtOrigin, Motion, mat3_mul, rotate_symmetric};
 
 use super::ExternalWrench;
 
@@ -44,7 +44,7 @@ pub fn aba_with_gravity<'d>(
     let nb = model.nbodies();
     // Pass 1: kinematics, velocity-product accelerations and bias forces.
     for i in 0..nb {
-        placements_step(model, data, i, qs);
+        placements_only_step(model, data, i, qs, true);
         let b = &model.bodies[i];
         let j = &b.joint;
         let vj = joint_velocity(model, data, i, vs);
@@ -59,7 +59,7 @@ pub fn aba_with_gravity<'d>(
         data.v_local[i] = vi;
         // c_i stored temporarily in a_local.
         data.a_local[i] = cj + vi.cross(&vj);
-        data.art_inertia[i] = b.inertia.to_matrix();
+        data.art_inertia[i] = InertiaAtOrigin::from_inertia(&b.inertia).to_matrix();
         data.art_bias[i] = vi.cross_force(&b.inertia.mul_motion(&vi));
         data.f_ext_local[i] = Force::ZERO;
     }
@@ -73,9 +73,17 @@ pub fn aba_with_gravity<'d>(
         let b = &model.bodies[i];
         let j = &b.joint;
         let nv = j.nv();
-        if let (JointKind::Spherical, Some(p)) = (&j.kind, b.parent) {
-            spherical_step(data, i, p, [ts[j.idx_v], ts[j.idx_v + 1], ts[j.idx_v + 2]]);
-            continue;
+        match (&j.kind, b.parent) {
+            (JointKind::Spherical, Some(p)) => {
+                let t = Vector3::new(ts[j.idx_v], ts[j.idx_v + 1], ts[j.idx_v + 2]);
+                spherical_step(data, i, p, t);
+                continue;
+            }
+            (JointKind::Free, None) => {
+                free_root_step(data, i, &ts[j.idx_v..j.idx_v + 6]);
+                continue;
+            }
+            _ => {}
         }
         let ia = data.art_inertia[i];
         let pa = data.art_bias[i].to_vector();
@@ -129,29 +137,64 @@ pub fn aba_with_gravity<'d>(
         }
     }
     // Pass 3: accelerations, forward: q̈ = D⁻¹ u − Wᵀ a′ with a′ the parent's
-    // acceleration carried over plus c.
+    // acceleration carried over plus c. The accelerations with the gravity offset go
+    // to `a_grav_local` (the children read them), the true ones to `a_local`.
     let a_world = Motion::new(-gravity_world, Vector3::zeros());
     for i in 0..nb {
         let b = &model.bodies[i];
         let j = &b.joint;
         let a_parent = match b.parent {
-            Some(p) => data.a_local[p],
+            Some(p) => data.a_grav_local[p],
             None => a_world,
         };
         let ap = data.parent_m_body[i].inv_act_motion(&a_parent) + data.a_local[i];
-        let apv = ap.to_vector();
-        let mut ai = ap;
-        for k in 0..j.nv() {
-            let qdd = data.aba_dinv_u[i][k] - data.aba_w[i][k].dot(&apv);
-            data.ddq[j.idx_v + k] = qdd;
-            ai += data.subspace[i][k] * qdd;
-        }
-        data.a_local[i] = ai;
-    }
-    // Remove the gravity offset so a_local is the true spatial acceleration.
-    for i in 0..nb {
-        let g_local = data.world_m_body[i].inv_act_motion(&a_world);
-        data.a_local[i] = data.a_local[i] - g_local;
+        let d = &data.aba_dinv_u[i];
+        let ai = match (&j.kind, b.parent) {
+            (JointKind::Spherical, Some(_)) => {
+                // W = [K; 1]: q̈ = D⁻¹u − Kᵀ a′_lin − a′_ang, so ω̇ = a′_ang + q̈ = D⁻¹u − Kᵀ a′_lin.
+                let w = &data.aba_w[i];
+                let l = &ap.lin;
+                let mut ang = Vector3::zeros();
+                for (k, wk) in w.iter().enumerate().take(3) {
+                    ang[k] = d[k] - (wk[0] * l.x + wk[1] * l.y + wk[2] * l.z);
+                    data.ddq[j.idx_v + k] = ang[k] - ap.ang[k];
+                }
+                Motion::new(ap.lin, ang)
+            }
+            (JointKind::Free, None) => {
+                // W = 1: the body acceleration is D⁻¹u itself and q̈ = D⁻¹u − a′.
+                let x = Motion::new(
+                    Vector3::new(d[0], d[1], d[2]),
+                    Vector3::new(d[3], d[4], d[5]),
+                );
+                let qdd = x - ap;
+                data.ddq.as_mut_slice()[j.idx_v..j.idx_v + 6]
+                    .copy_from_slice(qdd.to_vector().as_slice());
+                x
+            }
+            _ => {
+                let apv = ap.to_vector();
+                let mut qdd = [0.0; 6];
+                for (k, q) in qdd.iter_mut().enumerate().take(j.nv()) {
+                    *q = d[k] - data.aba_w[i][k].dot(&apv);
+                    data.ddq[j.idx_v + k] = *q;
+                }
+                ap + match j.kind.constant_subspace_motion(&qdd) {
+                    Some(m) => m,
+                    None => {
+                        let mut m = Motion::ZERO;
+                        for (k, &q) in qdd.iter().enumerate().take(j.nv()) {
+                            m += data.subspace[i][k] * q;
+                        }
+                        m
+                    }
+                }
+            }
+        };
+        data.a_grav_local[i] = ai;
+        // Remove the gravity offset: the world's −g seen in the body frame.
+        let g_lin = data.world_m_body[i].rot.tr_mul(&a_world.lin);
+        data.a_local[i] = Motion::new(ai.lin - g_lin, ai.ang);
     }
     &data.ddq
 }
@@ -163,51 +206,70 @@ pub fn aba_with_gravity<'d>(
 /// only a linear block, `I^a = [[M − K H, 0], [0, 0]]` (a ball joint transmits no
 /// rotational inertia); the bias passed on is `p^a = [p_f + (M − K H) c_lin + K u; τ]`
 /// (all the moment crosses the joint as the joint torque). In the parent, the block
-/// `Mr` rotates to `M_a = R Mr Rᵀ` and shifts to `H_a = [t]× M_a`, `J_a = −[t]× M_a [t]×`.
-/// About a third of the general step's arithmetic.
+/// `Mr` rotates to `M_a = R Mr Rᵀ` and shifts to `H_a = [t]× M_a`, `J_a = [t]× H_aᵀ`
+/// (column by column as cross products; `M_a` and `J_a` on their upper triangles).
+/// Only `K` is kept (in the first three rows of `aba_w`) for the forward pass.
 #[inline(always)]
-fn spherical_step(data: &mut Data, i: usize, p: usize, tau: [f64; 3]) {
-    let ia = &data.art_inertia[i];
-    let m: Matrix3<f64> = ia.fixed_view::<3, 3>(0, 0).into_owned();
-    let h: Matrix3<f64> = ia.fixed_view::<3, 3>(3, 0).into_owned();
-    let jm: Matrix3<f64> = ia.fixed_view::<3, 3>(3, 3).into_owned();
+fn spherical_step(data: &mut Data, i: usize, p: usize, tau: Vector3<f64>) {
+    let ia = &data.art_inertia[i].data.0;
+    let m = Matrix3::from_fn(|r, c| ia[c][r]);
+    let h = Matrix3::from_fn(|r, c| ia[c][3 + r]);
+    let jm = Matrix3::from_fn(|r, c| ia[3 + c][3 + r]);
     let jinv = jm.try_inverse().unwrap_or_else(Matrix3::zeros);
     let pf = data.art_bias[i].f;
     let pn = data.art_bias[i].n;
-    let u = Vector3::new(tau[0], tau[1], tau[2]) - pn;
-    let k = h.transpose() * jinv;
-    let mr = m - k * h;
+    let u = tau - pn;
+    let k = mat3_mul(&h.transpose(), &jinv);
+    let mr = m - mat3_mul(&k, &h);
     let dinv_u = jinv * u;
-    // W columns: [K e_k; e_k].
-    let mut w = [Vector6::zeros(); 6];
+    let w = &mut data.aba_w[i];
     for (c, wc) in w.iter_mut().enumerate().take(3) {
-        let kc = k.column(c);
-        *wc = Vector6::new(kc[0], kc[1], kc[2], 0.0, 0.0, 0.0);
-        wc[3 + c] = 1.0;
+        wc[0] = k[(0, c)];
+        wc[1] = k[(1, c)];
+        wc[2] = k[(2, c)];
     }
-    data.aba_w[i] = w;
-    data.aba_dinv_u[i] = [dinv_u.x, dinv_u.y, dinv_u.z, 0.0, 0.0, 0.0];
+    data.aba_dinv_u[i][..3].copy_from_slice(dinv_u.as_slice());
     let c_lin = data.a_local[i].lin;
     let pa_red = Force {
         f: pf + mr * c_lin + k * u,
-        n: Vector3::new(tau[0], tau[1], tau[2]),
+        n: tau,
     };
     let x = &data.parent_m_body[i];
-    let m_a = mat3_mul(&mat3_mul(&x.rot, &mr), &x.rot.transpose());
-    let tx = skew(&x.trans);
-    let h_a = mat3_mul(&tx, &m_a);
-    let j_a = -mat3_mul(&h_a, &tx);
+    let m_a = rotate_symmetric(&x.rot, &mr);
+    let t = &x.trans;
+    // H_a = [t]× M_a, column by column; J_a = [t]× H_aᵀ (column c: t × row c of H_a).
+    let h_a = Matrix3::from_columns(&[
+        t.cross(&m_a.column(0)),
+        t.cross(&m_a.column(1)),
+        t.cross(&m_a.column(2)),
+    ]);
     let pa_parent = x.act_force(&pa_red);
-    let ip = &mut data.art_inertia[p];
+    let ip = &mut data.art_inertia[p].data.0;
     for c in 0..3 {
+        let jc = t.cross(&h_a.row(c).transpose());
         for r in 0..3 {
-            ip[(r, c)] += m_a[(r, c)];
-            ip[(3 + r, c)] += h_a[(r, c)];
-            ip[(c, 3 + r)] += h_a[(r, c)];
-            ip[(3 + r, 3 + c)] += j_a[(r, c)];
+            ip[c][r] += m_a[(r, c)];
+            ip[c][3 + r] += h_a[(r, c)];
+            ip[3 + r][c] += h_a[(r, c)];
+            ip[3 + c][3 + r] += jc[r];
         }
     }
     data.art_bias[p] += pa_parent;
+}
+
+/// Pass 2 for a free root (`S = 1`): `D = I^A`, `u = τ − p^A`. Only `D⁻¹ u` is kept
+/// (solved by Cholesky; `W = 1` needs no storage): it is the root's acceleration, and
+/// `q̈ = D⁻¹ u − a′` in the forward pass. A singular `I^A` gives zero.
+#[inline(always)]
+fn free_root_step(data: &mut Data, i: usize, tau: &[f64]) {
+    let ia = data.art_inertia[i];
+    let pa = data.art_bias[i].to_vector();
+    let u = Vector6::from_column_slice(tau) - pa;
+    let x = match ia.cholesky() {
+        Some(ch) => ch.solve(&u),
+        None => ia.lu().solve(&u).unwrap_or_else(Vector6::zeros),
+    };
+    data.aba_dinv_u[i].copy_from_slice(x.as_slice());
 }
 
 /// The columns `I^A s_k` of `U = I^A S`, through the constant subspaces of the common

@@ -18,7 +18,8 @@ use crate::model::{Data, JointKind, Model};
 use crate::spatial::{Force, InertiaAtOrigin, Motion};
 
 /// Joint-space mass matrix `M(q)` (full symmetric, nv × nv), stored in
-/// `data.mass_matrix`. Also leaves subtree inertias in `data.composite` (body frames)
+/// `data.mass_matrix`. Also leaves subtree inertias in `data.composite` (body frames, about
+/// the body origins)
 /// and the parent placements in `data.parent_m_body`; world placements
 /// (`data.world_m_body`) are not updated — run forward kinematics if you need them.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMatrix<f64> {
@@ -27,7 +28,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
     let nb = model.nbodies();
     for i in 0..nb {
         placements_only_step(model, data, i, qs, false);
-        data.composite_origin[i] = InertiaAtOrigin::from_inertia(&model.bodies[i].inertia);
+        data.composite[i] = InertiaAtOrigin::from_inertia(&model.bodies[i].inertia);
     }
     // Only the entries of a joint and its ancestors are written; the rest are
     // structural zeros from `Data::new` (the field is private to keep them so).
@@ -40,12 +41,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
             _ => {}
         }
         if let Some(p) = model.bodies[i].parent {
-            let c = data.composite_origin[i].transformed(&data.parent_m_body[i]);
-            data.composite_origin[p] += c;
+            let c = data.composite[i].transformed(&data.parent_m_body[i]);
+            data.composite[p] += c;
         }
-    }
-    for (out, c) in data.composite.iter_mut().zip(&data.composite_origin) {
-        *out = c.to_inertia();
     }
     &data.mass_matrix
 }
@@ -58,18 +56,18 @@ fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
     let ji = &model.bodies[i].joint;
     let c0 = ji.idx_v;
     let mut f = [Force::ZERO; 6];
-    subspace_forces::<N>(
-        &ji.kind,
-        &data.subspace[i],
-        &data.composite_origin[i],
-        &mut f,
-    );
-    let m = data.mass_matrix.as_mut_slice();
+    subspace_forces::<N>(&ji.kind, &data.subspace[i], &data.composite[i], &mut f);
+    // `left` holds the columns of the ancestors' joints (indices below c0), `own` the
+    // N columns of this joint.
+    let (left, right) = data.mass_matrix.as_mut_slice().split_at_mut(c0 * n);
+    let mut cols = right.chunks_exact_mut(n);
+    let mut own: [&mut [f64]; N] =
+        std::array::from_fn(|_| cols.next().expect("joint columns inside M"));
     // blk[k][l] = s_lᵀ f_k: column k of the block, row l.
     let mut blk = [[0.0; 6]; 6];
     project_block::<N>(&ji.kind, &data.subspace[i], &f, &mut blk);
-    for (k, bk) in blk.iter().enumerate().take(N) {
-        m[(c0 + k) * n + c0..][..N].copy_from_slice(&bk[..N]);
+    for (col, bk) in own.iter_mut().zip(&blk) {
+        col[c0..c0 + N].copy_from_slice(&bk[..N]);
     }
     // Walk up the tree carrying the columns of this joint.
     let mut j = i;
@@ -79,35 +77,36 @@ fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
             *fk = x.act_force(fk);
         }
         let jp = &model.bodies[p].joint;
-        let (r, np) = (jp.idx_v, jp.nv());
+        let r = jp.idx_v;
         project_block::<N>(&jp.kind, &data.subspace[p], &f, &mut blk);
-        match np {
-            1 => write_block::<N, 1>(m, n, r, c0, &blk),
-            2 => write_block::<N, 2>(m, n, r, c0, &blk),
-            3 => write_block::<N, 3>(m, n, r, c0, &blk),
-            6 => write_block::<N, 6>(m, n, r, c0, &blk),
+        match jp.nv() {
+            1 => write_block::<N, 1>(&mut own, left, n, r, c0, &blk),
+            2 => write_block::<N, 2>(&mut own, left, n, r, c0, &blk),
+            3 => write_block::<N, 3>(&mut own, left, n, r, c0, &blk),
+            6 => write_block::<N, 6>(&mut own, left, n, r, c0, &blk),
             _ => {}
         }
         j = p;
     }
 }
 
-/// The `NP × N` block `blk` at rows `r..`, columns `c..` of the column-major `m`
-/// (leading dimension `n`) and its mirror at rows `c..`, columns `r..`, both written
-/// as contiguous column pieces.
+/// The `NP × N` block `blk` at rows `r..` of this joint's columns `own` and its
+/// mirror at rows `c..` of the ancestor columns `r..` in `left` (column-major,
+/// leading dimension `n`), both written as contiguous column pieces.
 #[inline(always)]
 fn write_block<const N: usize, const NP: usize>(
-    m: &mut [f64],
+    own: &mut [&mut [f64]; N],
+    left: &mut [f64],
     n: usize,
     r: usize,
     c: usize,
     blk: &[[f64; 6]; 6],
 ) {
-    for (k, bk) in blk.iter().enumerate().take(N) {
-        m[(c + k) * n + r..][..NP].copy_from_slice(&bk[..NP]);
+    for (col, bk) in own.iter_mut().zip(blk) {
+        col[r..r + NP].copy_from_slice(&bk[..NP]);
     }
     for l in 0..NP {
-        let dst: &mut [f64; N] = (&mut m[(r + l) * n + c..][..N]).try_into().unwrap();
+        let dst = &mut left[(r + l) * n + c..][..N];
         for (d, bk) in dst.iter_mut().zip(blk) {
             *d = bk[l];
         }

@@ -32,7 +32,7 @@ pub use fk::{
     forward_kinematics, forward_kinematics_va, frame_acceleration_world, frame_placement_world,
     frame_position_world, frame_velocity_world,
 };
-pub(crate) use fk::{joint_velocity, placements_only_step, placements_step};
+pub(crate) use fk::{joint_velocity, placements_only_step};
 pub use ik::{IkError, IkReport, IkSettings, IkSolver, IkStatus};
 pub use jacobian::{compute_joint_jacobians, frame_jacobian_world, point_jacobian_world};
 pub use pose_fit::fit_pose;

@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
 
 use super::Model;
-use crate::spatial::{Force, Inertia, InertiaAtOrigin, Motion, Transform};
+use crate::spatial::{Force, InertiaAtOrigin, Motion, Transform};
 
 /// Work space and results for one [`Model`]; create one per thread.
 ///
@@ -42,10 +42,9 @@ pub struct Data {
     pub(crate) mass_matrix: DMatrix<f64>,
     /// Forward-dynamics accelerations (ABA output), size nv.
     pub ddq: DVector<f64>,
-    /// Composite (subtree) inertias in body frames (CRBA).
-    pub composite: Vec<Inertia>,
-    /// The same composite inertias about each body's origin (CRBA's working form).
-    pub(crate) composite_origin: Vec<InertiaAtOrigin>,
+    /// Composite (subtree) inertias in body frames, about each body's origin (CRBA);
+    /// [`InertiaAtOrigin::to_inertia`] gives the centre-of-mass form.
+    pub composite: Vec<InertiaAtOrigin>,
     /// Articulated-body inertias (ABA).
     pub(crate) art_inertia: Vec<Matrix6<f64>>,
     /// Articulated bias forces (ABA).
@@ -83,11 +82,21 @@ impl Data {
     pub fn new(model: &Model) -> Self {
         let nb = model.nbodies();
         let nv = model.nv();
+        // The subspaces of free, spherical, revolute and fixed joints do not depend on q:
+        // written once here, so that algorithms which skip them (RNEA, CRBA, ABA) leave
+        // valid columns for their readers.
+        let mut subspace = vec![[Motion::ZERO; 6]; nb];
+        let mut q0 = [0.0; 7];
+        for (s, b) in subspace.iter_mut().zip(model.bodies()) {
+            let nq = b.joint.kind.nq();
+            b.joint.kind.neutral(&mut q0[..nq]);
+            b.joint.kind.subspace(&q0[..nq], s);
+        }
         Data {
             joint_transform: vec![Transform::IDENTITY; nb],
             parent_m_body: vec![Transform::IDENTITY; nb],
             world_m_body: vec![Transform::IDENTITY; nb],
-            subspace: vec![[Motion::ZERO; 6]; nb],
+            subspace,
             v_local: vec![Motion::ZERO; nb],
             a_local: vec![Motion::ZERO; nb],
             a_grav_local: vec![Motion::ZERO; nb],
@@ -97,8 +106,7 @@ impl Data {
             nle: DVector::zeros(nv),
             mass_matrix: DMatrix::zeros(nv, nv),
             ddq: DVector::zeros(nv),
-            composite: vec![Inertia::ZERO; nb],
-            composite_origin: vec![InertiaAtOrigin::ZERO; nb],
+            composite: vec![InertiaAtOrigin::ZERO; nb],
             art_inertia: vec![Matrix6::zeros(); nb],
             art_bias: vec![Force::ZERO; nb],
             aba_w: vec![[Vector6::zeros(); 6]; nb],

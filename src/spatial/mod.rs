@@ -44,3 +44,19 @@ use nalgebra::{Matrix3, Vector3};
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
+
+/// `R S Rᵀ` for a symmetric `S`, formed on its upper triangle (45 multiplications
+/// instead of 54) and mirrored.
+#[inline(always)]
+pub(crate) fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = mat3_mul(r, s);
+    let mut out = Matrix3::zeros();
+    for c in 0..3 {
+        for row in 0..=c {
+            let x = a[(row, 0)] * r[(c, 0)] + a[(row, 1)] * r[(c, 1)] + a[(row, 2)] * r[(c, 2)];
+            out[(row, c)] = x;
+            out[(c, row)] = x;
+        }
+    }
+    out
+}

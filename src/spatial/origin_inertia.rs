@@ -2,9 +2,9 @@
 
 use std::ops::AddAssign;
 
-use nalgebra::{Matrix3, Matrix6, Vector3};
+use nalgebra::{ArrayStorage, Matrix3, Matrix6, Vector3};
 
-use super::{Force, Inertia, Motion, Transform, mat3_mul, skew};
+use super::{Force, Inertia, Motion, Transform, mat3_mul};
 
 /// Spatial inertia of a rigid body (or a rigid composite of bodies) in some frame,
 /// stored as the 10 numbers of the 6 × 6 matrix `[[m 1, −[h]×], [[h]×, I_o]]`:
@@ -111,15 +111,21 @@ impl InertiaAtOrigin {
     }
 
     /// The 6×6 matrix form (ordering `[linear; angular]`).
+    #[inline(always)]
     pub fn to_matrix(&self) -> Matrix6<f64> {
-        let mut out = Matrix6::zeros();
-        let hx = skew(&self.first_moment);
-        out.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::identity() * self.mass));
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-hx));
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx);
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rot_origin);
-        out
+        let (m, h, io) = (self.mass, &self.first_moment, &self.rot_origin);
+        // Column-major: a[c][r]. Columns 0..3: [m e_c; h × e_c]; 3..6: [e_c × h; I_o e_c].
+        let mut a = [[0.0; 6]; 6];
+        let hx = [[0.0, h.z, -h.y], [-h.z, 0.0, h.x], [h.y, -h.x, 0.0]];
+        for c in 0..3 {
+            a[c][c] = m;
+            for r in 0..3 {
+                a[c][3 + r] = hx[c][r];
+                a[3 + c][r] = -hx[c][r];
+                a[3 + c][3 + r] = io[(r, c)];
+            }
+        }
+        Matrix6::from_array_storage(ArrayStorage(a))
     }
 }
 
