@@ -7,6 +7,7 @@ mod analytic;
 mod architecture;
 mod cgm;
 mod consistency;
+mod dynamics_fast;
 mod gap;
 mod gap_report;
 mod golden_mujoco;
