@@ -15,7 +15,9 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::kinematics::placements_only_step;
 use crate::model::{Data, JointKind, Model};
-use crate::spatial::{Force, InertiaAtOrigin, Motion};
+use nalgebra::Matrix3;
+
+use crate::spatial::{Force, InertiaAtOrigin, Motion, mat3_mul_cols, skew};
 
 /// Joint-space mass matrix `M(q)` (full symmetric, nv × nv), stored in
 /// `data.mass_matrix`. Also leaves subtree inertias in `data.composite` (body frames, about
@@ -36,6 +38,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
         match model.bodies[i].joint.nv() {
             1 => joint_columns::<1>(model, data, i),
             2 => joint_columns::<2>(model, data, i),
+            3 if model.bodies[i].joint.kind == JointKind::Spherical => {
+                spherical_columns(model, data, i)
+            }
             3 => joint_columns::<3>(model, data, i),
             6 => joint_columns::<6>(model, data, i),
             _ => {}
@@ -60,9 +65,12 @@ fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
     // `left` holds the columns of the ancestors' joints (indices below c0), `own` the
     // N columns of this joint.
     let (left, right) = data.mass_matrix.as_mut_slice().split_at_mut(c0 * n);
-    let mut cols = right.chunks_exact_mut(n);
-    let mut own: [&mut [f64]; N] =
-        std::array::from_fn(|_| cols.next().expect("joint columns inside M"));
+    let mut rest = right;
+    let mut own: [&mut [f64]; N] = std::array::from_fn(|_| {
+        let (col, tail) = std::mem::take(&mut rest).split_at_mut(n);
+        rest = tail;
+        col
+    });
     // blk[k][l] = s_lᵀ f_k: column k of the block, row l.
     let mut blk = [[0.0; 6]; 6];
     project_block::<N>(&ji.kind, &data.subspace[i], &f, &mut blk);
@@ -78,13 +86,120 @@ fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
         }
         let jp = &model.bodies[p].joint;
         let r = jp.idx_v;
-        project_block::<N>(&jp.kind, &data.subspace[p], &f, &mut blk);
-        match jp.nv() {
-            1 => write_block::<N, 1>(&mut own, left, n, r, c0, &blk),
-            2 => write_block::<N, 2>(&mut own, left, n, r, c0, &blk),
-            3 => write_block::<N, 3>(&mut own, left, n, r, c0, &blk),
-            6 => write_block::<N, 6>(&mut own, left, n, r, c0, &blk),
-            _ => {}
+        match &jp.kind {
+            // S_pᵀ f = n: written straight from the moments.
+            JointKind::Spherical => {
+                for (col, fk) in own.iter_mut().zip(&f) {
+                    col[r..r + 3].copy_from_slice(fk.n.as_slice());
+                }
+                for l in 0..3 {
+                    let dst = &mut left[(r + l) * n + c0..][..N];
+                    for (d, fk) in dst.iter_mut().zip(&f) {
+                        *d = fk.n[l];
+                    }
+                }
+            }
+            JointKind::Free => {
+                for (col, fk) in own.iter_mut().zip(&f) {
+                    col[r..r + 3].copy_from_slice(fk.f.as_slice());
+                    col[r + 3..r + 6].copy_from_slice(fk.n.as_slice());
+                }
+                for l in 0..3 {
+                    let dst = &mut left[(r + l) * n + c0..][..N];
+                    for (d, fk) in dst.iter_mut().zip(&f) {
+                        *d = fk.f[l];
+                    }
+                    let dst = &mut left[(r + 3 + l) * n + c0..][..N];
+                    for (d, fk) in dst.iter_mut().zip(&f) {
+                        *d = fk.n[l];
+                    }
+                }
+            }
+            kind => {
+                project_block::<N>(kind, &data.subspace[p], &f, &mut blk);
+                match jp.nv() {
+                    1 => write_block::<N, 1>(&mut own, left, n, r, c0, &blk),
+                    2 => write_block::<N, 2>(&mut own, left, n, r, c0, &blk),
+                    3 => write_block::<N, 3>(&mut own, left, n, r, c0, &blk),
+                    6 => write_block::<N, 6>(&mut own, left, n, r, c0, &blk),
+                    _ => {}
+                }
+            }
+        }
+        j = p;
+    }
+}
+
+/// [`joint_columns`] for a spherical joint, with `F = [F_f; F_n] = [−[h]×; I_o]` kept
+/// as two 3 × 3 matrices: `F_f ← R F_f`, `F_n ← R F_n + [t]× F_f` per level.
+#[inline(always)]
+fn spherical_columns(model: &Model, data: &mut Data, i: usize) {
+    let n = model.nv();
+    let c0 = model.bodies[i].joint.idx_v;
+    let c = &data.composite[i];
+    let mut ff = -skew(&c.first_moment);
+    let mut fm = c.rot_origin;
+    let (left, right) = data.mass_matrix.as_mut_slice().split_at_mut(c0 * n);
+    let (c0_col, rest) = right.split_at_mut(n);
+    let (c1_col, rest) = rest.split_at_mut(n);
+    let c2_col = &mut rest[..n];
+    let mut own = [c0_col, c1_col, c2_col];
+    for (k, col) in own.iter_mut().enumerate() {
+        col[c0..c0 + 3].copy_from_slice(fm.column(k).as_slice());
+    }
+    let mut j = i;
+    while let Some(p) = model.bodies[j].parent {
+        let x = &data.parent_m_body[j];
+        ff = mat3_mul_cols(&x.rot, &ff);
+        let rm = mat3_mul_cols(&x.rot, &fm);
+        let t = &x.trans;
+        fm = Matrix3::from_columns(&[
+            rm.column(0) + t.cross(&ff.column(0)),
+            rm.column(1) + t.cross(&ff.column(1)),
+            rm.column(2) + t.cross(&ff.column(2)),
+        ]);
+        let jp = &model.bodies[p].joint;
+        let r = jp.idx_v;
+        match &jp.kind {
+            JointKind::Spherical => {
+                for (k, col) in own.iter_mut().enumerate() {
+                    col[r..r + 3].copy_from_slice(fm.column(k).as_slice());
+                }
+                for l in 0..3 {
+                    let dst = &mut left[(r + l) * n + c0..][..3];
+                    dst.copy_from_slice(&[fm[(l, 0)], fm[(l, 1)], fm[(l, 2)]]);
+                }
+            }
+            JointKind::Free => {
+                for (k, col) in own.iter_mut().enumerate() {
+                    col[r..r + 3].copy_from_slice(ff.column(k).as_slice());
+                    col[r + 3..r + 6].copy_from_slice(fm.column(k).as_slice());
+                }
+                for l in 0..3 {
+                    let dst = &mut left[(r + l) * n + c0..][..3];
+                    dst.copy_from_slice(&[ff[(l, 0)], ff[(l, 1)], ff[(l, 2)]]);
+                    let dst = &mut left[(r + 3 + l) * n + c0..][..3];
+                    dst.copy_from_slice(&[fm[(l, 0)], fm[(l, 1)], fm[(l, 2)]]);
+                }
+            }
+            kind => {
+                let f: [Force; 6] = std::array::from_fn(|k| {
+                    if k < 3 {
+                        Force::new(ff.column(k).into_owned(), fm.column(k).into_owned())
+                    } else {
+                        Force::ZERO
+                    }
+                });
+                let mut blk = [[0.0; 6]; 6];
+                project_block::<3>(kind, &data.subspace[p], &f, &mut blk);
+                match jp.nv() {
+                    1 => write_block::<3, 1>(&mut own, left, n, r, c0, &blk),
+                    2 => write_block::<3, 2>(&mut own, left, n, r, c0, &blk),
+                    3 => write_block::<3, 3>(&mut own, left, n, r, c0, &blk),
+                    6 => write_block::<3, 6>(&mut own, left, n, r, c0, &blk),
+                    _ => {}
+                }
+            }
         }
         j = p;
     }

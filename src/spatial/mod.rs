@@ -60,3 +60,17 @@ pub(crate) fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f6
     }
     out
 }
+
+/// `A B` for 3 × 3 matrices as three column combinations `A b_c = Σ_k a_k b_kc`
+/// (the same operations in the same order as [`mat3_mul`], arranged so that the
+/// compiler keeps the columns of `A` in registers).
+#[inline(always)]
+pub(crate) fn mat3_mul_cols(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let (a0, a1, a2) = (a.column(0), a.column(1), a.column(2));
+    let b = b.as_slice();
+    Matrix3::from_columns(&[
+        a0 * b[0] + a1 * b[1] + a2 * b[2],
+        a0 * b[3] + a1 * b[4] + a2 * b[5],
+        a0 * b[6] + a1 * b[7] + a2 * b[8],
+    ])
+}

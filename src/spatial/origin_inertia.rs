@@ -4,7 +4,7 @@ use std::ops::AddAssign;
 
 use nalgebra::{ArrayStorage, Matrix3, Matrix6, Vector3};
 
-use super::{Force, Inertia, Motion, Transform, mat3_mul};
+use super::{Force, Inertia, Motion, Transform, mat3_mul_cols};
 
 /// Spatial inertia of a rigid body (or a rigid composite of bodies) in some frame,
 /// stored as the 10 numbers of the 6 × 6 matrix `[[m 1, −[h]×], [[h]×, I_o]]`:
@@ -87,7 +87,7 @@ impl InertiaAtOrigin {
         let hr = r * self.first_moment;
         let h = hr + t * m;
         // A = R I_o, then (A Rᵀ)_{rc} = Σ_k A_{rk} R_{ck} on r ≤ c.
-        let a = mat3_mul(r, &self.rot_origin);
+        let a = mat3_mul_cols(r, &self.rot_origin);
         let d = t.dot(&(h + hr));
         let mut out = Matrix3::zeros();
         for c in 0..3 {
