@@ -4,7 +4,7 @@ use nalgebra::{DVector, Matrix2, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::kinematics::{joint_velocity, placements_only_step};
 use crate::model::{Data, JointKind, Model};
-use crate::spatial::{Force, InertiaAtOrigin, Motion, mat3_mul, rotate_symmetric};
+use crate::spatial::{Force, Inertia, InertiaAtOrigin, Motion, mat3_mul, rotate_symmetric, skew};
 
 use super::ExternalWrench;
 
@@ -59,7 +59,11 @@ pub fn aba_with_gravity<'d>(
         data.v_local[i] = vi;
         // c_i stored temporarily in a_local.
         data.a_local[i] = cj + vi.cross(&vj);
-        data.art_inertia[i] = InertiaAtOrigin::from_inertia(&b.inertia).to_matrix();
+        // A spherical leaf's articulated inertia is its rigid one: its step reads the
+        // body inertia directly (`spherical_step`), the 6 × 6 form is not built.
+        if !(model.children[i].is_empty() && j.kind == JointKind::Spherical && b.parent.is_some()) {
+            data.art_inertia[i] = InertiaAtOrigin::from_inertia(&b.inertia).to_matrix();
+        }
         data.art_bias[i] = vi.cross_force(&b.inertia.mul_motion(&vi));
         data.f_ext_local[i] = Force::ZERO;
     }
@@ -76,7 +80,8 @@ pub fn aba_with_gravity<'d>(
         match (&j.kind, b.parent) {
             (JointKind::Spherical, Some(p)) => {
                 let t = Vector3::new(ts[j.idx_v], ts[j.idx_v + 1], ts[j.idx_v + 2]);
-                spherical_step(data, i, p, t);
+                let leaf = model.children[i].is_empty().then_some(&b.inertia);
+                spherical_step(data, i, p, t, leaf);
                 continue;
             }
             (JointKind::Free, None) => {
@@ -208,13 +213,29 @@ pub fn aba_with_gravity<'d>(
 /// (all the moment crosses the joint as the joint torque). In the parent, the block
 /// `Mr` rotates to `M_a = R Mr Rᵀ` and shifts to `H_a = [t]× M_a`, `J_a = [t]× H_aᵀ`
 /// (column by column as cross products; `M_a` and `J_a` on their upper triangles).
-/// Only `K` is kept (in the first three rows of `aba_w`) for the forward pass.
+/// Only `K` is kept (in the first three rows of `aba_w`) for the forward pass. A leaf
+/// (`leaf` = its rigid inertia) takes `M = m 1`, `H = [h]×`, `J = I_o` directly.
 #[inline(always)]
-fn spherical_step(data: &mut Data, i: usize, p: usize, tau: Vector3<f64>) {
-    let ia = &data.art_inertia[i].data.0;
-    let m = Matrix3::from_fn(|r, c| ia[c][r]);
-    let h = Matrix3::from_fn(|r, c| ia[c][3 + r]);
-    let jm = Matrix3::from_fn(|r, c| ia[3 + c][3 + r]);
+fn spherical_step(data: &mut Data, i: usize, p: usize, tau: Vector3<f64>, leaf: Option<&Inertia>) {
+    let (m, h, jm) = match leaf {
+        // I^A = I: M = m 1, H = [h]×, J = I_o.
+        Some(rigid) => {
+            let c = InertiaAtOrigin::from_inertia(rigid);
+            (
+                Matrix3::from_diagonal_element(c.mass),
+                skew(&c.first_moment),
+                c.rot_origin,
+            )
+        }
+        None => {
+            let ia = &data.art_inertia[i].data.0;
+            (
+                Matrix3::from_fn(|r, c| ia[c][r]),
+                Matrix3::from_fn(|r, c| ia[c][3 + r]),
+                Matrix3::from_fn(|r, c| ia[3 + c][3 + r]),
+            )
+        }
+    };
     let jinv = jm.try_inverse().unwrap_or_else(Matrix3::zeros);
     let pf = data.art_bias[i].f;
     let pn = data.art_bias[i].n;
@@ -223,10 +244,8 @@ fn spherical_step(data: &mut Data, i: usize, p: usize, tau: Vector3<f64>) {
     let mr = m - mat3_mul(&k, &h);
     let dinv_u = jinv * u;
     let w = &mut data.aba_w[i];
-    for (c, wc) in w.iter_mut().enumerate().take(3) {
-        wc[0] = k[(0, c)];
-        wc[1] = k[(1, c)];
-        wc[2] = k[(2, c)];
+    for (wc, kc) in w.iter_mut().zip(&k.data.0) {
+        wc.fixed_rows_mut::<3>(0).copy_from_slice(kc);
     }
     data.aba_dinv_u[i][..3].copy_from_slice(dinv_u.as_slice());
     let c_lin = data.a_local[i].lin;
@@ -245,12 +264,13 @@ fn spherical_step(data: &mut Data, i: usize, p: usize, tau: Vector3<f64>) {
     ]);
     let pa_parent = x.act_force(&pa_red);
     let ip = &mut data.art_inertia[p].data.0;
+    let (ma, ha) = (&m_a.data.0, &h_a.data.0);
     for c in 0..3 {
         let jc = t.cross(&h_a.row(c).transpose());
         for r in 0..3 {
-            ip[c][r] += m_a[(r, c)];
-            ip[c][3 + r] += h_a[(r, c)];
-            ip[3 + r][c] += h_a[(r, c)];
+            ip[c][r] += ma[c][r];
+            ip[c][3 + r] += ha[c][r];
+            ip[3 + r][c] += ha[c][r];
             ip[3 + c][3 + r] += jc[r];
         }
     }
