@@ -1,4 +1,12 @@
 //! Articulated-body algorithm: forward dynamics.
+//!
+//! Tour: pass 1 (forward) computes placements, twists, velocity-product
+//! accelerations and rigid bias forces; pass 2 (backward) forms articulated inertias
+//! and biases — a closed-form step for spherical joints ([`spherical_step`]: the
+//! parent receives only a linear 3 × 3 block), a Cholesky solve for a free root
+//! ([`free_root_step`]) and the general `U, D, W` step for the other joints; pass 3
+//! (forward) gives `q̈` and the body accelerations. `docs/methods/dynamics.md` has
+//! the formulas.
 
 use nalgebra::{DVector, Matrix2, Matrix3, Matrix6, Vector3, Vector6};
 
