@@ -39,7 +39,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &DVector<f64>) -> &'d DMat
             1 => joint_columns::<1>(model, data, i),
             2 => joint_columns::<2>(model, data, i),
             3 if model.bodies[i].joint.kind == JointKind::Spherical => {
-                spherical_columns(model, data, i)
+                // Also adds the composite inertia to the parent's.
+                spherical_columns(model, data, i);
+                continue;
             }
             3 => joint_columns::<3>(model, data, i),
             6 => joint_columns::<6>(model, data, i),
@@ -131,7 +133,9 @@ fn joint_columns<const N: usize>(model: &Model, data: &mut Data, i: usize) {
 }
 
 /// [`joint_columns`] for a spherical joint, with `F = [F_f; F_n] = [−[h]×; I_o]` kept
-/// as two 3 × 3 matrices: `F_f ← R F_f`, `F_n ← R F_n + [t]× F_f` per level.
+/// as two 3 × 3 matrices: `F_f ← R F_f`, `F_n ← R F_n + [t]× F_f` per level. At the
+/// first level `R I_o` also starts the composite inertia's change of frame, and the
+/// result is added to the parent's composite inertia here.
 #[inline(always)]
 fn spherical_columns(model: &Model, data: &mut Data, i: usize) {
     let n = model.nv();
@@ -152,6 +156,11 @@ fn spherical_columns(model: &Model, data: &mut Data, i: usize) {
         let x = &data.parent_m_body[j];
         ff = mat3_mul_cols(&x.rot, &ff);
         let rm = mat3_mul_cols(&x.rot, &fm);
+        if j == i {
+            // First level: R F_n = R I_o is also the rotated composite inertia's start.
+            let c = data.composite[i].transformed_with(x, &rm);
+            data.composite[p] += c;
+        }
         let t = &x.trans;
         fm = Matrix3::from_columns(&[
             rm.column(0) + t.cross(&ff.column(0)),

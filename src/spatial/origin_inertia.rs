@@ -81,13 +81,24 @@ impl InertiaAtOrigin {
     /// The rotated block is formed on its upper triangle only (it is symmetric).
     #[inline(always)]
     pub fn transformed(&self, a_m_b: &Transform) -> InertiaAtOrigin {
+        self.transformed_with(a_m_b, &mat3_mul_cols(&a_m_b.rot, &self.rot_origin))
+    }
+
+    /// [`InertiaAtOrigin::transformed`] given the product `r_io = R I_o` already
+    /// formed by the caller (CRBA shares it with the transform of `F = I S`).
+    #[inline(always)]
+    pub(crate) fn transformed_with(
+        &self,
+        a_m_b: &Transform,
+        r_io: &Matrix3<f64>,
+    ) -> InertiaAtOrigin {
         let r = &a_m_b.rot;
         let t = &a_m_b.trans;
         let m = self.mass;
         let hr = r * self.first_moment;
         let h = hr + t * m;
-        // A = R I_o, then (A Rᵀ)_{rc} = Σ_k A_{rk} R_{ck} on r ≤ c.
-        let a = mat3_mul_cols(r, &self.rot_origin);
+        // (R I_o Rᵀ)_{rc} = Σ_k (R I_o)_{rk} R_{ck} on r ≤ c.
+        let a = r_io;
         let d = t.dot(&(h + hr));
         let mut out = Matrix3::zeros();
         for c in 0..3 {
