@@ -17,7 +17,7 @@ use crate::kinematics::placements_only_step;
 use crate::model::{Data, JointKind, Model};
 use nalgebra::Matrix3;
 
-use crate::spatial::{Force, InertiaAtOrigin, Motion, mat3_mul_cols, skew};
+use crate::spatial::{Force, InertiaAtOrigin, Motion, mat3_mul_cols};
 
 /// Joint-space mass matrix `M(q)` (full symmetric, nv × nv), stored in
 /// `data.mass_matrix`. Also leaves subtree inertias in `data.composite` (body frames, about
@@ -141,7 +141,7 @@ fn spherical_columns(model: &Model, data: &mut Data, i: usize) {
     let n = model.nv();
     let c0 = model.bodies[i].joint.idx_v;
     let c = &data.composite[i];
-    let mut ff = -skew(&c.first_moment);
+    let mut ff = Matrix3::zeros();
     let mut fm = c.rot_origin;
     let (left, right) = data.mass_matrix.as_mut_slice().split_at_mut(c0 * n);
     let (c0_col, rest) = right.split_at_mut(n);
@@ -154,12 +154,20 @@ fn spherical_columns(model: &Model, data: &mut Data, i: usize) {
     let mut j = i;
     while let Some(p) = model.bodies[j].parent {
         let x = &data.parent_m_body[j];
-        ff = mat3_mul_cols(&x.rot, &ff);
         let rm = mat3_mul_cols(&x.rot, &fm);
         if j == i {
-            // First level: R F_n = R I_o is also the rotated composite inertia's start.
+            // First level: R F_f = R(−[h]×) has columns (R e_k) × (R h), and
+            // R F_n = R I_o also starts the composite inertia's change of frame.
+            let hr = x.rot * data.composite[i].first_moment;
+            ff = Matrix3::from_columns(&[
+                x.rot.column(0).cross(&hr),
+                x.rot.column(1).cross(&hr),
+                x.rot.column(2).cross(&hr),
+            ]);
             let c = data.composite[i].transformed_with(x, &rm);
             data.composite[p] += c;
+        } else {
+            ff = mat3_mul_cols(&x.rot, &ff);
         }
         let t = &x.trans;
         fm = Matrix3::from_columns(&[
