@@ -212,10 +212,12 @@ fn sts_moments_are_recovered_within_two_percent_over_the_speed_range() {
                 noisy.residual_rms_n,
                 noisy.residual_peak_n
             );
+            // The linear bound is printed, not asserted: for unfused positions it holds by
+            // construction (a fixed filter's gain), and since the fusion moves the root's
+            // position as well the COM error it starts from is no longer the markers' own.
             if !(clean.residual_rms_n <= 0.001 * bw
                 && clean.residual_peak_n <= 0.005 * bw
                 && clean.residual_rms_n <= noise_part
-                && noise_part <= m * gain * com_err
                 && noisy.residual_peak_n <= 25.0)
             {
                 failures.push(format!(
