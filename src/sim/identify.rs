@@ -308,7 +308,14 @@ pub fn identify(scenario: &Scenario, trials: &[Trial]) -> Result<Identified, Sim
     let mut wald95 = [[0.0; 2]; 5];
     let mut half = [0.0; 5];
     for i in 0..5 {
-        let w = 1.96 * (s2 * cov[(i, i)]).max(0.0).sqrt();
+        // A negative or non-finite variance (a near-singular JᵀJ) means the data do not
+        // determine the parameter: an unbounded interval, never a zero-width one.
+        let var = s2 * cov[(i, i)];
+        let w = if var.is_finite() && var > 0.0 {
+            1.96 * var.sqrt()
+        } else {
+            f64::INFINITY
+        };
         half[i] = w;
         wald95[i] = [params[i] * (-w).exp(), params[i] * w.exp()];
     }

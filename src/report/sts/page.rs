@@ -304,7 +304,9 @@ impl StsPage<'_> {
                     "kinematic below {} Hz and the integrated plate forces above, where a seat plate and floor plates measure every support (each trial's notes say which velocity was used)",
                     ph.fusion_crossover_hz
                 ),
-                ComVelocity::Kinematic => "kinematic (from the markers)".to_string(),
+                ComVelocity::Kinematic => {
+                    "kinematic (from the markers; with the pipeline's COM fusion, plate-informed above its crossover)".to_string()
+                }
             },
             fig("fig-phases"),
             self.cond_table("tab-durations", "phase", &phase_rows),
