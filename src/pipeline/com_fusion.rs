@@ -143,20 +143,13 @@ pub fn fuse_com_acceleration(
             "the root joint is not free".to_string(),
         ));
     }
-    for asg in assignments {
-        if asg.body.is_none() {
-            let peak = plates[asg.plate]
-                .force
-                .iter()
-                .map(|f| f.z)
-                .fold(0.0, f64::max);
-            if peak >= cop_threshold_n {
-                return Ok(FusionOutcome::skipped(format!(
-                    "plate {} is loaded but not applied to a body",
-                    asg.plate + 1
-                )));
-            }
-        }
+    if let Some(&(plate, _)) =
+        super::contacts::loaded_unapplied(plates, assignments, cop_threshold_n).first()
+    {
+        return Ok(FusionOutcome::skipped(format!(
+            "plate {} is loaded but not applied to a body",
+            plate + 1
+        )));
     }
     let used: Vec<&PlateSeries> = assignments
         .iter()

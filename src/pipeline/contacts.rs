@@ -255,6 +255,27 @@ pub struct Assignment {
     pub evidence: Vec<(String, usize)>,
 }
 
+/// Plates that carry load (peak vertical force at or above `threshold_n`, N) but are
+/// applied to no body, with that peak: their load is missing from the dynamics.
+pub fn loaded_unapplied(
+    plates: &[PlateSeries],
+    assignments: &[Assignment],
+    threshold_n: f64,
+) -> Vec<(usize, f64)> {
+    assignments
+        .iter()
+        .filter(|a| a.body.is_none())
+        .filter_map(|a| {
+            let peak = plates[a.plate]
+                .force
+                .iter()
+                .map(|f| f.z)
+                .fold(f64::NAN, f64::max);
+            (peak >= threshold_n).then_some((a.plate, peak))
+        })
+        .collect()
+}
+
 /// Choose the body of `plate` by which body's contact points lie over its surface
 /// (within 0.15 m above it) in the loaded frames (every 5th sampled).
 pub fn assign_auto(

@@ -372,24 +372,22 @@ pub fn solve_prepared(
             None,
         )
     })?;
-    for a in &assignments {
-        let peak = plates[a.plate]
-            .force
+    for (plate, peak) in
+        super::contacts::loaded_unapplied(&plates, &assignments, cfg.forces.cop_threshold_n)
+    {
+        let auto = assignments
             .iter()
-            .map(|f| f.z)
-            .fold(f64::NAN, f64::max);
-        if a.body.is_none() && peak >= cfg.forces.cop_threshold_n {
-            notes.push(format!(
-                "plate {} ({}) is loaded (peak F_z {peak:.0} N) but {}; its load is not applied — assign it in session.toml if a body stands on it",
-                a.plate + 1,
-                plates[a.plate].name,
-                if a.how == "auto" {
-                    "no body's contact points lie over it"
-                } else {
-                    "the session marks it `none`"
-                }
-            ));
-        }
+            .any(|a| a.plate == plate && a.how == "auto");
+        notes.push(format!(
+            "plate {} ({}) is loaded (peak F_z {peak:.0} N) but {}; its load is not applied — assign it in session.toml if a body stands on it",
+            plate + 1,
+            plates[plate].name,
+            if auto {
+                "no body's contact points lie over it"
+            } else {
+                "the session marks it `none`"
+            }
+        ));
     }
     // Plate-informed COM acceleration (`[forces] com_fusion_hz`).
     let (mut v, mut a) = (v, a);
