@@ -463,3 +463,93 @@ fn profile_end(
         None => (x[i] + sign * room, true),
     }
 }
+
+#[cfg(test)]
+mod profile_tests {
+    use super::*;
+
+    /// On linear residuals the profile likelihood is exactly quadratic: each end lies
+    /// at the Wald half-width `1.96 s √cov_ii`; a parameter the residuals do not see
+    /// stays open to its bound.
+    #[test]
+    fn profile_ends_equal_wald_on_linear_residuals_and_stay_open_when_undetermined() {
+        let n = 40;
+        // Residual rows: parameters 0, 1, 3, 4 enter with different weights (2 and 3
+        // correlated); parameter 2 not at all.
+        let row = |k: usize| {
+            let t = k as f64 / n as f64;
+            [
+                1.0 + t,
+                (3.0 * t).sin(),
+                0.0,
+                0.5 * t * t,
+                t + 0.3 * (5.0 * t).cos(),
+            ]
+        };
+        let noise = |k: usize| 0.01 * ((k * 7919) % 13) as f64 - 0.06;
+        let resid = |x: &[f64]| -> Option<Vec<f64>> {
+            Some(
+                (0..n)
+                    .map(|k| {
+                        let r = row(k);
+                        (0..5).map(|i| r[i] * x[i]).sum::<f64>() - noise(k)
+                    })
+                    .collect(),
+            )
+        };
+        // Optimum of the four determined parameters by least squares; x2 anywhere.
+        let a = DMatrix::from_fn(n, 5, |k, i| row(k)[i]);
+        let b = DVector::from_fn(n, |k, _| noise(k));
+        let keep = [0usize, 1, 3, 4];
+        let a4 = DMatrix::from_fn(n, 4, |k, j| a[(k, keep[j])]);
+        let sol = (a4.transpose() * &a4)
+            .cholesky()
+            .unwrap()
+            .solve(&(a4.transpose() * &b));
+        let mut x = vec![0.0; 5];
+        for (j, &i) in keep.iter().enumerate() {
+            x[i] = sol[j];
+        }
+        let r0 = resid(&x).unwrap();
+        let cost: f64 = r0.iter().map(|v| v * v).sum();
+        let s2 = cost / (n - 4) as f64;
+        let thr = CHI2_1_95 * s2;
+        let jtj = a.transpose() * &a;
+        let cov4 = (a4.transpose() * &a4).try_inverse().unwrap();
+        let (lo, hi) = (vec![-10.0; 5], vec![10.0; 5]);
+        for (j, &i) in keep.iter().enumerate() {
+            let wald = 1.96 * (s2 * cov4[(j, j)]).sqrt();
+            for sign in [-1.0, 1.0] {
+                let room = if sign > 0.0 {
+                    hi[i] - x[i]
+                } else {
+                    x[i] - lo[i]
+                };
+                // Start the search away from the answer (half the Wald width).
+                let (end, open) = profile_end(
+                    &resid,
+                    &x,
+                    &jtj,
+                    i,
+                    sign,
+                    room,
+                    0.5 * wald,
+                    cost,
+                    thr,
+                    &lo,
+                    &hi,
+                );
+                let d = (end - x[i]) * sign;
+                assert!(!open, "parameter {i}");
+                // The search stops within 5 % of the threshold on √ΔQ = d / (1.96…).
+                assert!(
+                    (d / wald - 1.0).abs() < 0.06,
+                    "parameter {i}: {d} vs {wald}"
+                );
+            }
+        }
+        let room = hi[2] - x[2];
+        let (end, open) = profile_end(&resid, &x, &jtj, 2, 1.0, room, 1.0, cost, thr, &lo, &hi);
+        assert!(open && (end - hi[2]).abs() < 1e-12, "{end} {open}");
+    }
+}
