@@ -8,10 +8,12 @@
 //! | `arm3` | Vadiraj et al. 2016: planar shoulder–elbow–wrist chain, per-subject Table II | 3 | 3 |
 //! | `trunk3` | Kawaguchi & Takehara 2018: seated occupant, planar pelvis (x, y, θ) + spine + head | 3 | 5 |
 //! | `huston17` | Huston: Huston's 17-body seated model, spherical joints | 17 | 54 |
+//! | `passenger40` | seed 003: standing bus passenger, free root + spherical/universal/revolute joints, foot contact triangles, right-hand grip | 15 | 40 |
 //! | `cgm` | Conventional Gait Model / Plug-in Gait lower body ([`crate::model::cgm`]), HAT in the pelvis | 7 | 22 |
 
 mod arm3;
 mod huston17;
+mod passenger40;
 
 mod sts13;
 mod sts13pig;
@@ -19,6 +21,10 @@ mod trunk3;
 
 pub use arm3::arm3;
 pub use huston17::huston17;
+pub use passenger40::{
+    FOOT_CONTACTS, FOOT_TURN_OUT, FREE_ELBOW, HOLD_ELBOW, THUMS_AM50, passenger40,
+    passenger40_stance,
+};
 
 pub use sts13::{human42, sts13};
 pub use sts13pig::sts13pig;
@@ -50,7 +56,7 @@ impl Default for Subject {
 }
 
 /// Names and one-line descriptions of the built-in models.
-pub const BUILTINS: [(&str, &str); 7] = [
+pub const BUILTINS: [(&str, &str); 8] = [
     (
         "sts13",
         "Raison et al. 2012 sit-to-stand: 13 bodies, free root + 12 spherical joints (42 DOF), 28 markers, de Leva scaled to the subject",
@@ -76,6 +82,10 @@ pub const BUILTINS: [(&str, &str); 7] = [
         "Huston Huston 17-body seated model, spherical joints, Tables 8.2/8.3",
     ),
     (
+        "passenger40",
+        "seed 003 standing bus passenger: 15 bodies, free root + spherical L5/S1, T1/C7, shoulders, hips, ankles, universal elbows and wrists, revolute knees (40 DOF), heel/inner/outer-ball foot contacts, right-hand grip; de Leva scaled to the subject (THUMS AM50: --mass 77.1 --height 1.78)",
+    ),
+    (
         "cgm",
         "Conventional Gait Model (Plug-in Gait) lower body: Davis hips, chord-rule knees and ankles, static anatomical calibration, Dempster, head-arms-trunk in the pelvis",
     ),
@@ -90,6 +100,7 @@ pub fn by_name(name: &str, subject: &Subject) -> Result<Model, ModelError> {
         "arm3" => arm3(&super::bsp::SubjectTable::seed002(1).expect("subject 1 exists")),
         "trunk3" => trunk3(subject),
         "huston17" => huston17(),
+        "passenger40" => passenger40(subject),
         "cgm" => cgm(subject),
         other => Err(ModelError::UnknownBuiltin {
             name: other.to_string(),
