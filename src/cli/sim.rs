@@ -240,14 +240,138 @@ pub fn sim_tables(built: &Built, id: &TrialId, tr: &Trajectory) -> Vec<Table> {
     let raw: Vec<Vec<f64>> = (0..names.len())
         .map(|c| tr.contact.iter().map(|f| f[c].force.z).collect())
         .collect();
-    vec![
+    let mut out = vec![
         kin,
         joint_loads_table(model, id, &d, &tr.t),
         com_table(model, id, &d, &tr.t),
         cop_table(id, &names, &raw, &d, &tr.t),
         contacts_table(built, id, tr),
         actuators_table(model, id, tr),
+    ];
+    if !built.sim.bushings().is_empty() {
+        out.push(bushing_table(built, id, tr));
+    }
+    if built.sim.contacts().len() >= 3 {
+        out.push(support_table(built, id, tr));
+    }
+    out
+}
+
+/// `bushing`: per sample and bushing, the wrench the bushing applies on its body (N,
+/// N·m about the frame, base frame) — for the hand on the rail, minus the hand force —
+/// its magnitude `hand_force_n`, and the weld's position and rotation errors.
+fn bushing_table(built: &Built, id: &TrialId, tr: &Trajectory) -> Table {
+    let bs = built.sim.bushings();
+    let rows = tr.t.len() * bs.len();
+    let (mut frames, mut times) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let mut names = Dict::with_capacity(rows);
+    let mut c: [Vec<f64>; 9] = std::array::from_fn(|_| Vec::with_capacity(rows));
+    for k in 0..tr.t.len() {
+        for (i, b) in bs.iter().enumerate() {
+            frames.push(k as i64);
+            times.push(tr.t[k]);
+            names.push(&b.name);
+            let w = &tr.bushing[k][i];
+            for (j, x) in [
+                w.force.x,
+                w.force.y,
+                w.force.z,
+                w.moment.x,
+                w.moment.y,
+                w.moment.z,
+                w.force.norm(),
+                w.position_error,
+                w.rotation_error,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                c[j].push(x);
+            }
+        }
+    }
+    let mut t = Table::new("bushing");
+    id_columns(&mut t, id, &frames, &times);
+    t.push("bushing", Column::Dict(names));
+    for (name, col) in [
+        "fx",
+        "fy",
+        "fz",
+        "mx",
+        "my",
+        "mz",
+        "hand_force_n",
+        "position_error_m",
+        "rotation_error_rad",
     ]
+    .iter()
+    .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
+}
+
+/// `support`: per sample, the combined centre of pressure of the contact points (base
+/// frame x, y; m), their total normal force (N), the signed distance of the CoP to the
+/// edge of the base of support (convex hull of the contact points; m, > 0 inside) and
+/// the largest friction use `max |F_t|/(μ N)` over the floor contacts.
+fn support_table(built: &Built, id: &TrialId, tr: &Trajectory) -> Table {
+    use crate::sim::ContactKind;
+    use crate::sim::support::{center_of_pressure, convex_hull_into, signed_distance};
+    let n = tr.t.len();
+    let cs = built.sim.contacts();
+    let (mut frames, mut times) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut c: [Vec<f64>; 5] = std::array::from_fn(|_| Vec::with_capacity(n));
+    let (mut pts, mut scratch, mut hull) = (Vec::new(), Vec::new(), Vec::new());
+    let mut normals = Vec::with_capacity(cs.len());
+    for k in 0..n {
+        frames.push(k as i64);
+        times.push(tr.t[k]);
+        pts.clear();
+        normals.clear();
+        let mut use_max: f64 = 0.0;
+        for (i, ct) in cs.iter().enumerate() {
+            let p = tr.contact_point[k][i];
+            let f = &tr.contact[k][i];
+            pts.push(nalgebra::Vector2::new(p.x, p.y));
+            normals.push(f.normal);
+            if let ContactKind::Floor { friction, .. } = ct.kind {
+                if f.normal > 0.0 {
+                    let nrm = ct.normal.as_ref();
+                    let ft = f.force - nrm * nrm.dot(&f.force);
+                    use_max = use_max.max(ft.norm() / (friction * f.normal));
+                }
+            }
+        }
+        convex_hull_into(&pts, &mut scratch, &mut hull);
+        let cop = center_of_pressure(&tr.contact_point[k], &normals);
+        let (x, y, dist) = match cop {
+            Some(p) => (p.x, p.y, signed_distance(&hull, &p)),
+            None => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        for (j, v) in [x, y, normals.iter().sum(), dist, use_max]
+            .into_iter()
+            .enumerate()
+        {
+            c[j].push(v);
+        }
+    }
+    let mut t = Table::new("support");
+    id_columns(&mut t, id, &frames, &times);
+    for (name, col) in [
+        "cop_x",
+        "cop_y",
+        "normal_total_n",
+        "cop_bos_distance_m",
+        "friction_use",
+    ]
+    .iter()
+    .zip(c)
+    {
+        t.push(name, Column::F64(col));
+    }
+    t
 }
 
 /// RNEA of the simulated motion, frame by frame under that frame's apparent gravity

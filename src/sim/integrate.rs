@@ -93,6 +93,8 @@ pub struct Trajectory {
     pub tau_act: Vec<DVector<f64>>,
     /// Controller state per sample (the lagged torques of eq. 15, N·m; empty without).
     pub ctrl: Vec<Vec<f64>>,
+    /// Bushing wrenches per sample, one per bushing (base frame; empty without).
+    pub bushing: Vec<Vec<super::bushing::BushingForce>>,
     pub events: Vec<Event>,
     pub stats: Stats,
 }
@@ -318,6 +320,7 @@ fn record(
     tr.tau_joint.push(sd.tau.clone());
     tr.tau_act.push(sd.tau_act.clone());
     tr.ctrl.push(sd.ctrl_state.clone());
+    tr.bushing.push(sd.bushing.clone());
 }
 
 fn bad(message: &str) -> SimError {
@@ -384,6 +387,7 @@ pub fn simulate(
         tau_joint: Vec::with_capacity(n_out + 1),
         tau_act: Vec::with_capacity(n_out + 1),
         ctrl: Vec::with_capacity(n_out + 1),
+        bushing: Vec::with_capacity(n_out + 1),
         events: Vec::new(),
         stats: Stats {
             h_min: f64::INFINITY,

@@ -26,6 +26,14 @@
 //!   linearisation and the vibration runs start from.
 //! * [`vibration`] — seat-to-point transmissibility from the linearised model and from
 //!   a chirp response, and resonance peaks (seed 004).
+//! * [`actuators`] — seed 003's muscle torque generators (eq. 7), motors (eq. 8),
+//!   Hill-type line muscles (eq. 6) and activation bounds (eq. 20).
+//! * [`bushing`] — a stiff six-axis spring–damper welding a frame to the base (the
+//!   passenger's hand on the rail, seed 003 eq. 9), its wrench reported.
+//! * [`support`] — base of support (convex hull of the foot contact points), combined
+//!   centre of pressure and its signed distance to the hull's edge (seed 003 Fig. 4).
+//! * `stance` — scenario keys of the standing passenger: `initial.stance`,
+//!   `[[pd_set]]`, `[[bushing]]`.
 //! * [`energy`] — kinetic, gravitational and elastic energy (the conservation tests).
 //!
 //! Frames: the model's world frame is the **base frame** (seat / vehicle floor), which
@@ -34,7 +42,9 @@
 //! seat surfaces are fixed planes in it. SI units throughout. No file I/O here: the
 //! CLI (`biodyn sim`) reads scenarios and writes tables.
 
+pub mod actuators;
 pub mod base;
+pub mod bushing;
 pub mod control;
 pub mod energy;
 pub mod equilibrium;
@@ -46,14 +56,18 @@ pub mod lie;
 mod posture;
 pub mod response;
 pub mod scenario;
+mod stance;
+pub mod support;
 mod system;
 pub mod vibration;
 
 pub use base::{BaseMotion, BaseProfile, Jolt};
+pub use bushing::{Bushing, BushingForce};
 pub use control::{Controller, Intention, JointPd};
 pub use energy::{Energy, energy};
 pub use forces::{Contact, ContactKind, JointCoord, JointElement, JointLaw};
 pub use integrate::{Event, EventKind, Integrator, SimOptions, Stats, Trajectory, simulate};
+pub use stance::{BushingSpec, PdSetSpec};
 pub use system::{SimData, SimModel};
 
 /// Errors of model set-up and of a simulation run.

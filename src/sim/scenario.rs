@@ -66,6 +66,12 @@ pub struct Scenario {
     pub joint_set: Vec<JointSetSpec>,
     /// `[transmissibility]`: seat-to-point transmissibility tables (seed 004).
     pub transmissibility: Option<TransmissibilitySpec>,
+    /// `[[bushing]]`: frames welded to the base (seed 003's hand on the rail).
+    #[serde(default)]
+    pub bushing: Vec<super::stance::BushingSpec>,
+    /// `[[pd_set]]`: PD posture control about the initial posture.
+    #[serde(default)]
+    pub pd_set: Vec<super::stance::PdSetSpec>,
 }
 
 /// `[[posture]]`: the rotation of one joint in the initial posture, as a rotation vector
@@ -349,6 +355,9 @@ pub struct InitialSpec {
     /// found by Newton's method ([`super::equilibrium`]).
     #[serde(default)]
     pub equilibrium: bool,
+    /// Start from the built-in's standing posture (passenger40: seed 003 §2.5).
+    #[serde(default)]
+    pub stance: bool,
 }
 
 /// `[sim]`: span, output rate and integrator.
@@ -536,6 +545,9 @@ impl Scenario {
             None => model.neutral(),
         };
         let mut q0 = q0;
+        if let Some(q) = self.stance_q(origin, &model)? {
+            q0 = q;
+        }
         let posture = self.apply_posture(origin, &model, &mut q0)?;
         let v0 = match &self.initial.v {
             Some(v) if v.len() == nv && v.iter().all(|x| x.is_finite()) => {
@@ -676,6 +688,7 @@ impl Scenario {
                 .map_err(at(format!("contact[{i}]")))?;
         }
         sim.anchor_contacts(&q0);
+        self.add_bushings(origin, &q0, &mut sim)?;
         for (i, e) in self.element.iter().enumerate() {
             let (name, joint, axis) = e.target();
             let law = match *e {
@@ -724,6 +737,7 @@ impl Scenario {
                 .map_err(at(format!("element[{i}]")))?;
         }
         self.add_joint_sets(origin, &model, &posture, &mut sim)?;
+        self.add_pd_sets(origin, &model, &q0, &mut sim)?;
         if let Some(c) = &self.controller {
             let ctrl = self.controller_from(c, &model, &q0, origin, None)?;
             sim.set_controller(Some(ctrl))

@@ -2,6 +2,7 @@
 
 use nalgebra::{DVector, Matrix3, Unit, Vector3};
 
+use super::bushing::{Bushing, BushingForce};
 use super::control::Controller;
 use super::forces::{ContactForce, spherical_force_direction};
 use super::lie::right_jacobian_inverse;
@@ -19,6 +20,7 @@ pub struct SimModel {
     elements: Vec<JointElement>,
     contacts: Vec<Contact>,
     controller: Option<Controller>,
+    bushings: Vec<Bushing>,
 }
 
 /// Work space of one simulation (one per thread): the model's [`Data`] and the
@@ -33,6 +35,8 @@ pub struct SimData {
     pub contact: Vec<ContactForce>,
     /// Contact-point positions of the last evaluation, base frame (m).
     pub contact_point: Vec<Vector3<f64>>,
+    /// Bushing wrenches of the last evaluation, one per bushing.
+    pub bushing: Vec<BushingForce>,
     /// `(θ, θ̇)` of each joint element at the last evaluation.
     pub coord: Vec<(f64, f64)>,
     /// Actuator (controller) generalised forces of the last evaluation (nv).
@@ -55,6 +59,7 @@ impl SimModel {
             elements: Vec::new(),
             contacts: Vec::new(),
             controller: None,
+            bushings: Vec::new(),
         }
     }
 
@@ -73,6 +78,52 @@ impl SimModel {
     /// Contacts.
     pub fn contacts(&self) -> &[Contact] {
         &self.contacts
+    }
+
+    /// Bushings.
+    pub fn bushings(&self) -> &[Bushing] {
+        &self.bushings
+    }
+
+    /// Weld model frame `frame` to its pose at configuration `q` by a bushing with
+    /// stiffness `k` (N/m), damping `c` (N·s/m), rotational `k_r` (N·m/rad), `c_r`
+    /// (N·m·s/rad); see [`super::bushing`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_bushing(
+        &mut self,
+        name: &str,
+        frame: &str,
+        q: &DVector<f64>,
+        k: f64,
+        c: f64,
+        k_r: f64,
+        c_r: f64,
+    ) -> Result<(), SimError> {
+        let f = self
+            .model
+            .frame_index(frame)
+            .ok_or_else(|| SimError::UnknownName {
+                what: "frame",
+                name: frame.into(),
+                model: self.model.name().into(),
+            })?;
+        let mut data = Data::new(&self.model);
+        crate::kinematics::forward_kinematics(&self.model, &mut data, q);
+        let fr = &self.model.frames()[f];
+        let x = &data.world_m_body[fr.body];
+        let b = Bushing {
+            name: name.into(),
+            frame: f,
+            anchor_position: x.act_point(&fr.placement.trans),
+            anchor_rotation: x.rot * fr.placement.rot,
+            stiffness: k,
+            damping: c,
+            rot_stiffness: k_r,
+            rot_damping: c_r,
+        };
+        b.validate()?;
+        self.bushings.push(b);
+        Ok(())
     }
 
     /// The controller, if any.
@@ -217,12 +268,13 @@ impl SimModel {
                 self.contacts.len()
             ],
             contact_point: vec![Vector3::zeros(); self.contacts.len()],
+            bushing: vec![BushingForce::ZERO; self.bushings.len()],
             coord: vec![(0.0, 0.0); self.elements.len()],
             tau_act: DVector::zeros(self.model.nv()),
             ctrl_state: vec![0.0; self.n_ctrl_state()],
             ctrl_rate: vec![0.0; self.n_ctrl_state()],
             ctrl_scratch: vec![0.0; self.controller.as_ref().map_or(0, |c| c.n_actuated())],
-            ext: Vec::with_capacity(self.contacts.len()),
+            ext: Vec::with_capacity(self.contacts.len() + self.bushings.len()),
             zero: DVector::zeros(self.model.nv()),
         }
     }
@@ -312,7 +364,7 @@ impl SimModel {
             }
         }
         sd.ext.clear();
-        if !self.contacts.is_empty() || self.controller.is_some() {
+        if !self.contacts.is_empty() || self.controller.is_some() || !self.bushings.is_empty() {
             forward_kinematics_va(m, &mut sd.data, q, v, &sd.zero);
         }
         sd.tau_act.fill(0.0);
@@ -362,6 +414,20 @@ impl SimModel {
                     });
                 }
             }
+        }
+        for (k, b) in self.bushings.iter().enumerate() {
+            let fr = &m.frames()[b.frame];
+            let x = &sd.data.world_m_body[fr.body];
+            let p = x.act_point(&fr.placement.trans);
+            let r = x.rot * fr.placement.rot;
+            let pd = frame_velocity_world(m, &sd.data, b.frame);
+            let w = x.rot * sd.data.v_local[fr.body].ang;
+            let f = b.wrench(&p, &r, &pd, &w);
+            sd.bushing[k] = f;
+            sd.ext.push(ExternalWrench {
+                body: fr.body,
+                wrench_world: Force::at_point(f.force, &p, f.moment),
+            });
         }
         let g = m.gravity() - base_accel;
         aba_with_gravity(m, &mut sd.data, q, v, &sd.tau, &sd.ext, &g);

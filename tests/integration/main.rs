@@ -22,6 +22,7 @@ mod ingest_c3d_golden;
 mod ingest_c3dio_defects;
 mod ingest_text;
 mod models;
+mod passenger;
 mod pipeline;
 mod report_sts;
 mod rng;

@@ -28,6 +28,7 @@ mod tests {
     /// Seed 003 eqs. 1–5 written out literally: `c_B`, `I_B` are given in each body's own
     /// frame with the inertia about that frame's origin; `(R, r)` places B₂'s frame in
     /// B₁'s. Returns mass, COM and inertia about the merged COM, all in B₁'s frame.
+    #[allow(clippy::too_many_arguments)]
     fn seed_eqs(
         m1: f64,
         c1: Vector3<f64>,

@@ -245,6 +245,15 @@ pub fn passenger40(subject: &Subject) -> Result<Model, ModelError> {
             FrameKind::Contact,
         );
     }
+    // Line-muscle attachments on the holding arm (sim::actuators::ELBOW_MUSCLE_FRAMES).
+    for (name, body, p) in [
+        ("flexor_o_r", "upperarm_r", [0.03, 0.0, -0.06]),
+        ("flexor_i_r", "forearm_r", [0.02, 0.0, -0.05]),
+        ("extensor_o_r", "upperarm_r", [-0.03, 0.0, -0.08]),
+        ("extensor_i_r", "forearm_r", [-0.025, 0.0, 0.0]),
+    ] {
+        b.frame(name, body, t(Vector3::from(p) * k), FrameKind::Point);
+    }
     b.frame(
         "vertex",
         "head",
