@@ -30,6 +30,8 @@
 //!   Hill-type line muscles (eq. 6) and activation bounds (eq. 20).
 //! * [`bushing`] — a stiff six-axis spring–damper welding a frame to the base (the
 //!   passenger's hand on the rail, seed 003 eq. 9), its wrench reported.
+//! * [`ocp`] — nonlinear programs of seed 003's optimal control and the NLP solver
+//!   (IPOPT through its C interface, cargo feature `ipopt`).
 //! * [`support`] — base of support (convex hull of the foot contact points), combined
 //!   centre of pressure and its signed distance to the hull's edge (seed 003 Fig. 4).
 //! * `stance` — scenario keys of the standing passenger: `initial.stance`,
@@ -53,6 +55,7 @@ pub mod forces;
 pub mod identify;
 pub mod integrate;
 pub mod lie;
+pub mod ocp;
 mod posture;
 pub mod response;
 pub mod scenario;
