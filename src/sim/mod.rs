@@ -70,7 +70,7 @@ pub use control::{Controller, Intention, JointPd};
 pub use energy::{Energy, energy};
 pub use forces::{Contact, ContactKind, JointCoord, JointElement, JointLaw};
 pub use integrate::{Event, EventKind, Integrator, SimOptions, Stats, Trajectory, simulate};
-pub use stance::{BushingSpec, PdSetSpec};
+pub use scenario::{BushingSpec, PdSetSpec};
 pub use system::{SimData, SimModel};
 
 /// Errors of model set-up and of a simulation run.

@@ -68,10 +68,35 @@ pub struct Scenario {
     pub transmissibility: Option<TransmissibilitySpec>,
     /// `[[bushing]]`: frames welded to the base (seed 003's hand on the rail).
     #[serde(default)]
-    pub bushing: Vec<super::stance::BushingSpec>,
+    pub bushing: Vec<BushingSpec>,
     /// `[[pd_set]]`: PD posture control about the initial posture.
     #[serde(default)]
-    pub pd_set: Vec<super::stance::PdSetSpec>,
+    pub pd_set: Vec<PdSetSpec>,
+}
+
+/// `[[bushing]]`: weld `frame` to its pose in the initial posture (see
+/// [`super::bushing`]): `stiffness` N/m, `damping` N·s/m, `rot_stiffness` N·m/rad,
+/// `rot_damping` N·m·s/rad.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BushingSpec {
+    pub name: String,
+    pub frame: String,
+    pub stiffness: f64,
+    pub damping: f64,
+    pub rot_stiffness: f64,
+    pub rot_damping: f64,
+}
+
+/// `[[pd_set]]`: on every coordinate of each of `joints` (revolute, universal,
+/// spherical), a PD posture controller `M = k_p(θ₀ − θ) − k_d θ̇` about the initial
+/// posture's angle θ₀ (N·m/rad, N·m·s/rad) — a spring–damper joint element.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PdSetSpec {
+    pub joints: Vec<String>,
+    pub kp: f64,
+    pub kd: f64,
 }
 
 /// `[[posture]]`: the rotation of one joint in the initial posture, as a rotation vector

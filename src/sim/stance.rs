@@ -4,7 +4,6 @@
 //! Keys are documented in `docs/formats.md` ("Scenario files").
 
 use nalgebra::DVector;
-use serde::Deserialize;
 
 use super::actuators::coordinate;
 use super::forces::{JointCoord, JointLaw};
@@ -12,31 +11,6 @@ use super::scenario::Scenario;
 use super::{SimError, SimModel};
 use crate::model::builtin;
 use crate::model::{JointKind, Model};
-
-/// `[[bushing]]`: weld `frame` to its pose in the initial posture (see
-/// [`super::bushing`]): `stiffness` N/m, `damping` N·s/m, `rot_stiffness` N·m/rad,
-/// `rot_damping` N·m·s/rad.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct BushingSpec {
-    pub name: String,
-    pub frame: String,
-    pub stiffness: f64,
-    pub damping: f64,
-    pub rot_stiffness: f64,
-    pub rot_damping: f64,
-}
-
-/// `[[pd_set]]`: on every coordinate of each of `joints` (revolute, universal,
-/// spherical), a PD posture controller `M = k_p(θ₀ − θ) − k_d θ̇` about the initial
-/// posture's angle θ₀ (N·m/rad, N·m·s/rad) — a spring–damper joint element.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PdSetSpec {
-    pub joints: Vec<String>,
-    pub kp: f64,
-    pub kd: f64,
-}
 
 fn err(origin: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
     SimError::Scenario {
