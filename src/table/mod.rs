@@ -93,14 +93,20 @@ impl Dict {
         }
     }
 
-    /// Append a row. Values are found by a linear search starting with the previous
-    /// row's (tidy tables repeat values in runs and have few distinct ones).
+    /// Append a row. Tidy tables repeat values in runs (`trial`) or cycle through them in
+    /// order (`joint` within a frame), so the previous row's value and the level after it
+    /// are tried before a linear search.
     pub fn push(&mut self, value: &str) {
-        if let Some(&last) = self.codes.last()
-            && self.levels[last as usize] == value
-        {
-            self.codes.push(last);
-            return;
+        if let Some(&last) = self.codes.last() {
+            if self.levels[last as usize] == value {
+                self.codes.push(last);
+                return;
+            }
+            let next = (last as usize + 1) % self.levels.len();
+            if self.levels[next] == value {
+                self.codes.push(next as u32);
+                return;
+            }
         }
         let code = match self.levels.iter().position(|l| l == value) {
             Some(i) => i,
@@ -347,9 +353,11 @@ impl Table {
         let mut df = self.to_polars().map_err(err)?;
         // Buffered: the encoder issues many small writes (one per page and header).
         let mut buf = std::io::BufWriter::with_capacity(1 << 17, file);
+        let schema_entry = plain_arrow_schema_entry(&df);
         polars::prelude::ParquetWriter::new(&mut buf)
             .with_compression(polars::prelude::ParquetCompression::Snappy)
             .set_parallel(false)
+            .with_key_value_metadata(Some(schema_entry))
             .finish(&mut df)
             .map(|_| ())
             .map_err(err)?;
@@ -446,38 +454,69 @@ impl Table {
     }
 }
 
-/// A dictionary column as a Polars `Categorical` of the global categories: the codes
-/// become the Parquet dictionary indices directly (no per-row hashing of strings).
-/// Global categories (not a per-table `Enum`) keep the files of different trials
-/// compatible: Polars concatenates or globs them without a cast, pandas reads a
-/// `category` column, pyarrow a `dictionary<string>`.
+/// A dictionary column as a Polars `Enum` over its own levels: the codes carry over
+/// unchanged as the Parquet dictionary indices (no per-row hashing of strings, no remap
+/// to global ids). [`Table::write_parquet_to`] records the column in the file's Arrow
+/// schema as a plain `dictionary<string>`, not as that `Enum`, so readers see an ordinary
+/// dictionary-encoded text column: Polars reads it as a global `Categorical` and
+/// concatenates or globs the files of different trials without a cast (per-file `Enum`
+/// levels would not concatenate, pola-rs/polars#21720), pandas reads a `category`,
+/// pyarrow a `dictionary<string>`.
 fn dict_to_polars(name: &str, d: &Dict) -> polars::prelude::PolarsResult<polars::prelude::Column> {
     use polars::prelude::{
-        Categorical32Type, CategoricalChunked, CategoricalPhysical, Categories, ChunkedArray,
-        Column as PlColumn, DataType, IntoColumn, IntoSeries,
+        Categorical8Type, Categorical16Type, Categorical32Type, CategoricalChunked,
+        CategoricalPhysical, ChunkedArray, DataType, FrozenCategories, IntoColumn, IntoSeries,
     };
-    let cats = Categories::global();
-    if cats.physical() != CategoricalPhysical::U32 {
-        // Not expected with Polars 0.55; plain text is always correct.
-        let rows: Vec<&str> = (0..d.len()).map(|r| d.get(r)).collect();
-        return Ok(PlColumn::new(name.into(), rows));
-    }
-    let mapping = cats.mapping();
-    let ids: Vec<u32> = d
-        .levels
-        .iter()
-        .map(|l| mapping.insert_cat(l))
-        .collect::<polars::prelude::PolarsResult<_>>()?;
-    let codes: Vec<u32> = d.codes.iter().map(|&c| ids[c as usize]).collect();
-    let dtype = DataType::from_categories(cats);
-    Ok(
-        CategoricalChunked::<Categorical32Type>::from_cats_and_dtype(
-            ChunkedArray::from_vec(name.into(), codes),
+    let fcats = FrozenCategories::new(d.levels.iter().map(String::as_str))?;
+    let physical = fcats.physical();
+    let dtype = DataType::from_frozen_categories(fcats);
+    let name = name.into();
+    // `FrozenCategories` numbers the nth level n, so the codes carry over unchanged.
+    let series = match physical {
+        CategoricalPhysical::U8 => CategoricalChunked::<Categorical8Type>::from_cats_and_dtype(
+            ChunkedArray::from_vec(name, d.codes.iter().map(|&c| c as u8).collect()),
             dtype,
         )
-        .into_series()
-        .into_column(),
-    )
+        .into_series(),
+        CategoricalPhysical::U16 => CategoricalChunked::<Categorical16Type>::from_cats_and_dtype(
+            ChunkedArray::from_vec(name, d.codes.iter().map(|&c| c as u16).collect()),
+            dtype,
+        )
+        .into_series(),
+        CategoricalPhysical::U32 => CategoricalChunked::<Categorical32Type>::from_cats_and_dtype(
+            ChunkedArray::from_vec(name, d.codes.clone()),
+            dtype,
+        )
+        .into_series(),
+    };
+    Ok(series.into_column())
+}
+
+/// The `ARROW:schema` entry of the Parquet footer for `df`, with Polars' own type
+/// metadata removed from dictionary columns: they are written as `Enum`s
+/// ([`dict_to_polars`]) but described as plain, unordered `dictionary<string>` columns.
+fn plain_arrow_schema_entry(
+    df: &polars::prelude::DataFrame,
+) -> polars::io::parquet::write::KeyValueMetadata {
+    use polars::prelude::{ArrowDataType, ArrowSchema, CompatLevel, SchemaExt};
+    let schema: ArrowSchema = df
+        .schema()
+        .to_arrow(CompatLevel::newest())
+        .iter_values()
+        .map(|f| {
+            let mut f = f.clone();
+            if let ArrowDataType::Dictionary(key, value, _) = f.dtype {
+                // An `Enum` is an ordered dictionary; these levels are in order of first
+                // appearance only.
+                f.dtype = ArrowDataType::Dictionary(key, value, false);
+                f.metadata = None;
+            }
+            (f.name.clone(), f)
+        })
+        .collect();
+    polars::io::parquet::write::KeyValueMetadata::Static(vec![
+        polars_parquet::write::schema_to_metadata_key(&schema),
+    ])
 }
 
 /// Write `path` through `path.partial` and rename it into place when complete.

@@ -376,3 +376,89 @@ fn dictionary_columns_with_many_levels_empty_tables_and_bad_codes() {
     assert!(!dir.join("bad.csv").exists() && !dir.join("bad.parquet").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn dictionary_push_finds_runs_cycles_and_new_values() {
+    let mut d = Dict::default();
+    for v in ["a", "a", "b", "c", "a", "b", "c", "d", "a", "c", "c", "b"] {
+        d.push(v);
+    }
+    assert_eq!(d.levels, ["a", "b", "c", "d"]);
+    assert_eq!(d.codes, [0, 0, 1, 2, 0, 1, 2, 3, 0, 2, 2, 1]);
+}
+
+/// The Parquet files of two trials whose text columns have different levels read back in
+/// Polars as the same global `Categorical` (not per-file `Enum`s), so they stack into one
+/// frame with the right values — what `pl.concat` / `scan_parquet("*/kinematics.parquet")`
+/// over a session needs. Repeated floats are written as the same text as single ones.
+#[test]
+fn parquet_files_of_different_trials_concatenate() {
+    use polars::prelude::{DataType, ParquetReader, SerReader};
+    let dir = scratch("concat");
+    let table = |trial: &str, joints: &[&str], t0: f64| {
+        let mut d = Dict::default();
+        let mut time = Vec::new();
+        for k in 0..3 {
+            for j in joints {
+                d.push(j);
+                time.push(t0 + 0.01 * k as f64);
+            }
+        }
+        let n = time.len();
+        let mut t = Table::new("kinematics");
+        t.push("trial", Column::Dict(Dict::repeat(trial, n)))
+            .push("time_s", Column::F64(time))
+            .push("joint", Column::Dict(d))
+            .push(
+                "q",
+                Column::F64((0..n).map(|i| -0.5 + i as f64 / 7.0).collect()),
+            );
+        t
+    };
+    let a = table("t1", &["hip", "knee"], 0.0);
+    let mut b = table("t2", &["knee", "ankle", "hip"], 2.5);
+    // -0.0 next to 0.0: equal as numbers, different as text.
+    if let Column::F64(q) = &mut b.columns[3] {
+        q[0] = -0.0;
+        q[1] = 0.0;
+    }
+    a.write_parquet(&dir.join("a.parquet")).unwrap();
+    b.write_parquet(&dir.join("b.parquet")).unwrap();
+    b.write_csv(&dir.join("b.csv")).unwrap();
+    let read = |f: &str| {
+        ParquetReader::new(std::fs::File::open(dir.join(f)).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let (mut da, db) = (read("a.parquet"), read("b.parquet"));
+    for c in ["trial", "joint"] {
+        let dt = da.column(c).unwrap().dtype().clone();
+        assert!(matches!(dt, DataType::Categorical(..)), "{c}: {dt:?}");
+    }
+    da.vstack_mut(&db).unwrap();
+    let joints: Vec<String> = da
+        .column("joint")
+        .unwrap()
+        .cast(&DataType::String)
+        .unwrap()
+        .str()
+        .unwrap()
+        .no_null_iter()
+        .map(str::to_string)
+        .collect();
+    let expected: Vec<&str> =
+        [a.columns[2].texts().unwrap(), b.columns[2].texts().unwrap()].concat();
+    assert_eq!(joints, expected);
+    // The CSV repeats each frame's time once per joint, as the same text; -0.0 stays -0.0.
+    let csv = std::fs::read_to_string(dir.join("b.csv")).unwrap();
+    let field = |i: usize| -> Vec<&str> {
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(i).unwrap())
+            .collect()
+    };
+    assert_eq!(&field(1)[..4], ["2.5", "2.5", "2.5", "2.51"]);
+    assert_eq!(&field(3)[..2], ["-0.0", "0.0"]);
+    assert_same(&read_csv_like(&dir.join("b.csv"), &b), &b);
+    let _ = std::fs::remove_dir_all(&dir);
+}
