@@ -123,6 +123,22 @@ pub struct IkStage {
     /// Per-marker weights (default 1).
     #[serde(default)]
     pub weights: BTreeMap<String, f64>,
+    /// How joint coordinates come from the markers: `fit` (least squares, every
+    /// model) or `direct` (model `cgm` only: Plug-in Gait's per-frame segment
+    /// construction, [`crate::model::cgm::direct`]).
+    #[serde(default)]
+    pub method: IkMethod,
+}
+
+/// `[ik] method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IkMethod {
+    /// Least-squares fit of the model's markers, frame by frame.
+    #[default]
+    Fit,
+    /// The `cgm` model's segment frames built from their markers as Plug-in Gait does.
+    Direct,
 }
 
 fn default_iterations() -> usize {

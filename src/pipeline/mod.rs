@@ -8,6 +8,7 @@
 //!   lab → +z-up rotation, zero-phase marker filtering, residual-analysis cut-off.
 //! * [`kinematics`] — calibration (segment lengths, marker layout), IK of a trial,
 //!   optional coordinate filtering, tangent-space derivatives.
+//! * [`cgm`] — the `cgm` model's direct (Plug-in Gait) kinematics after IK.
 //! * [`filter`] — the zero-phase low-pass shared by markers, coordinates and loads.
 //! * [`contacts`] — plate / GRF series at the marker rate and their bodies.
 //! * [`com_fusion`] — optional: the root's translation acceleration corrected so the
@@ -19,6 +20,7 @@
 //! * [`trial`] — one trial through every stage, in memory.
 //! * [`runner`] — plan, parallel run, atomic outputs, [`provenance`].
 
+pub mod cgm;
 pub mod com_fusion;
 pub mod config;
 pub mod contacts;

@@ -317,6 +317,13 @@ pub fn solve_prepared(
     };
     let t1 = std::time::Instant::now();
     let mut solved = solve(model, &targets, &weights, settings, file)?;
+    if cfg.ik.method == super::config::IkMethod::Direct {
+        let built = super::cgm::apply_direct(model, &targets, &weights, &mut solved, file)?;
+        notes.push(format!(
+            "direct kinematics (Plug-in Gait's segment construction): {built} of {} frames; the rest keep the least-squares fit",
+            targets.n_frames
+        ));
+    }
     times.add(Stage::Ik, filter_s + t1.elapsed().as_secs_f64());
     let failed: Vec<usize> = (0..solved.valid.len())
         .filter(|&k| !solved.valid[k])

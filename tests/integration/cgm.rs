@@ -6,8 +6,8 @@
 //!   origins Nexus wrote (`*FEP` hip end of the femur, `*FEO` femur origin = knee
 //!   centre, `*TIO` tibia origin = ankle centre), and the static foot offsets against
 //!   `PROCESSING:*STATICPLANTFLEX`;
-//! * `biodyn run` with `model = "cgm"`, the `gait` pipeline and `auto` plates on each
-//!   static + walking pair: stance-phase sagittal moments and sagittal angles against
+//! * `biodyn run` with `model = "cgm"`, the `cgm` pipeline (direct, Plug-in Gait
+//!   kinematics) and `auto` plates on each static + walking pair: stance-phase sagittal moments and sagittal angles against
 //!   PiG's, and the lower-body model's root residual.
 //!
 //! Thresholds are the measured values with a margin (see the docs for the numbers).
@@ -126,7 +126,8 @@ fn frames(t: &Table) -> Vec<usize> {
 /// Measured agreement per recording, side and joint (from this test's own output,
 /// docs/validation.md): stance sagittal moment `(r, RMS % of PiG's peak)` and sagittal
 /// angle RMS (deg, all frames), in the order hip, knee, ankle, left then right.
-/// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS.
+/// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS (and
+/// asserts the 3° for every angle).
 /// `(r, RMS % of PiG peak, angle RMS °)` of one joint.
 type Agreement = (f64, f64, f64);
 
@@ -134,23 +135,23 @@ const MEASURED: [(&str, [Agreement; 6]); 2] = [
     (
         "PiG_Motion3_FF.c3d",
         [
-            (0.988, 6.9, 1.03),
-            (0.993, 5.1, 2.20),
-            (0.999, 2.0, 2.62),
-            (0.980, 9.3, 0.88),
-            (0.984, 9.8, 2.19),
-            (0.999, 2.5, 2.03),
+            (0.990, 8.1, 0.01),
+            (0.995, 6.5, 0.02),
+            (0.998, 2.5, 0.30),
+            (0.982, 10.1, 0.01),
+            (0.988, 10.5, 0.03),
+            (0.998, 2.3, 0.18),
         ],
     ),
     (
         "PiG_Motion-FlatFoot-Full.c3d",
         [
-            (0.954, 13.5, 0.78),
-            (0.981, 7.0, 1.22),
-            (0.998, 2.4, 1.33),
-            (0.945, 11.0, 1.94),
-            (0.928, 25.2, 4.33),
-            (0.997, 2.4, 1.98),
+            (0.966, 11.7, 0.18),
+            (0.989, 6.3, 0.14),
+            (0.999, 2.0, 0.28),
+            (0.979, 9.5, 0.11),
+            (0.981, 11.7, 0.16),
+            (0.998, 2.3, 0.63),
         ],
     ),
 ];
@@ -309,8 +310,8 @@ fn cgm_walking_vs_plug_in_gait() {
                     "{motion} {jname}: RMS {pct:.1} % > {mpct} + 1.5"
                 );
                 assert!(
-                    arms <= mang + 0.5,
-                    "{motion} {jname}: angle RMS {arms:.2}° > {mang} + 0.5"
+                    arms <= mang + 0.5 && arms <= 3.0,
+                    "{motion} {jname}: angle RMS {arms:.2}° > {mang} + 0.5 or the issue's 3°"
                 );
                 if r < 0.95 || pct > 10.0 || arms > 3.0 {
                     target_misses.push(format!("{jname} (r {r:.3}, {pct:.1} %, {arms:.2}°)"));
@@ -376,12 +377,12 @@ fn cgm_walking_vs_plug_in_gait() {
             rmsv(m),
             mass * 9.81
         );
-        // Measured (peak, RMS): force 168 / 51 N and 164 / 68 N, moment 49 / 21 and
-        // 36 / 13 N·m. Above the OpenSim checklist's 10–25 N force range, within its
+        // Measured (peak, RMS): force 186 / 69 N and 125 / 66 N, moment 53 / 19 and
+        // 42 / 16 N·m. Above the OpenSim checklist's 10–25 N force range, within its
         // 75 N·m moment limit.
         let (fpk, frms, mpk) = match motion {
-            "PiG_Motion3_FF.c3d" => (168.0, 51.0, 49.0),
-            _ => (164.0, 68.0, 36.0),
+            "PiG_Motion3_FF.c3d" => (186.0, 69.0, 53.0),
+            _ => (125.0, 66.0, 42.0),
         };
         assert!(
             pk(f) <= fpk * 1.1 && rmsv(f) <= frms * 1.1,

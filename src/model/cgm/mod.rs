@@ -13,6 +13,8 @@
 //!   plantarflexion and rotation offsets of the foot, segment inertias (Dempster as
 //!   Plug-in Gait, or de Leva) and the unmeasured head–arms–trunk lumped into the
 //!   pelvis.
+//! * [`direct`] — Plug-in Gait's per-frame kinematics: the same constructions on each
+//!   frame's markers, then the joint coordinates (pipeline `[ik] method = "direct"`).
 //! * the built-in `cgm` ([`crate::model::builtin::by_name`]) — (`biodyn model show cgm`): the same construction on a
 //!   typical standing pose ([`typical_static`]) scaled to the subject's stature, for
 //!   planning; sessions replace it by the static calibration.
@@ -28,6 +30,7 @@
 //! axes, so their rotation is the clinical one (YXZ Cardan: flexion, ab/adduction,
 //! rotation). SI units throughout.
 
+pub mod direct;
 pub mod geometry;
 mod inertia;
 mod measurements;

@@ -207,3 +207,72 @@ fn nearly_collinear_segment_markers_are_reported() {
         cal.notes
     );
 }
+
+/// Direct kinematics inverts the model's own forward kinematics: markers placed by
+/// the model at a moved configuration (hips, knees and ankles away from the static
+/// pose, with tibial torsion) give back that configuration, to round-off.
+#[test]
+fn direct_kinematics_recovers_the_configuration_of_rigid_markers() {
+    let (markers, mut meas) = typical_static(1.76);
+    meas.tibial_torsion = [0.2, -0.1];
+    let cal = calibrate(&markers, &meas, &subject(), &CgmOptions::default(), "test").unwrap();
+    let model = &cal.model;
+    let mut q = static_q(model, &cal);
+    let rot = |axis: Vector3<f64>, a: f64| {
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), a)
+    };
+    for (joint, u) in [
+        ("root", rot(Vector3::new(0.1, 0.2, 1.0), 0.7)),
+        ("hip_l", rot(Vector3::new(0.2, 1.0, 0.1), -0.6)),
+        ("hip_r", rot(Vector3::new(0.3, 1.0, -0.2), 0.4)),
+        ("knee_l", rot(Vector3::new(0.1, 1.0, 0.2), 0.9)),
+        ("knee_r", rot(Vector3::new(-0.1, 1.0, 0.1), 0.3)),
+    ] {
+        let j = &model.bodies()[model.joint_index(joint).unwrap()].joint;
+        let at = j.idx_q + if joint == "root" { 3 } else { 0 };
+        let cur = crate::model::joint::quat_from_slice(&q.as_slice()[at..at + 4]);
+        write_quat(&(u * cur), &mut q.as_mut_slice()[at..at + 4]);
+    }
+    let root = model.bodies()[0].joint.idx_q;
+    q[root] += 0.3;
+    q[root + 1] -= 0.1;
+    for (joint, a) in [("ankle_l", (0.25, -0.1)), ("ankle_r", (-0.3, 0.15))] {
+        let j = &model.bodies()[model.joint_index(joint).unwrap()].joint;
+        q[j.idx_q] = a.0;
+        q[j.idx_q + 1] = a.1;
+    }
+    let w = world(model, &q);
+    let names: Vec<String> = model
+        .frames()
+        .iter()
+        .filter(|f| f.kind == FrameKind::Marker)
+        .map(|f| f.name.clone())
+        .collect();
+    let frame: Vec<Vector3<f64>> = names
+        .iter()
+        .map(|n| {
+            let f = &model.frames()[model.frame_index(n).unwrap()];
+            (w[f.body] * f.placement).trans
+        })
+        .collect();
+    let d = direct::DirectCgm::from_model(model, &names).unwrap();
+    let mut got = model.neutral();
+    assert!(d.pose(&frame, &mut got));
+    // Compare body placements (quaternion signs may differ).
+    let wg = world(model, &got);
+    for (b, (x, y)) in model.bodies().iter().zip(w.iter().zip(&wg)) {
+        let dr = (x.rot - y.rot).norm();
+        let dt = (x.trans - y.trans).norm();
+        assert!(
+            dr < 1e-9 && dt < 1e-9,
+            "{}: rotation {dr:e}, origin {dt:e}",
+            b.name
+        );
+    }
+    // A missing marker leaves q untouched.
+    let mut gap = frame.clone();
+    gap[names.iter().position(|n| n == "LKNE").unwrap()] = Vector3::repeat(f64::NAN);
+    let before = got.clone();
+    assert!(!d.pose(&gap, &mut got));
+    assert_eq!(got, before);
+}
