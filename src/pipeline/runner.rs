@@ -275,13 +275,22 @@ fn static_targets(
     } else {
         (plan.model.clone(), Vec::new())
     };
-    let targets = marker_targets(
+    let mut targets = marker_targets(
         &base,
         &trial,
         &file,
         &plan.session.config.markers.rename,
         &plan.lab_to_zup,
     )?;
+    // `cgm` with `model.static_frame`: the marker layout comes from that frame too
+    // (its range was checked by the calibration above).
+    if plan.model.name() == "cgm"
+        && let Some(k) = plan.session.config.model.static_frame
+    {
+        let m = targets.n_markers();
+        targets.positions = targets.positions[k * m..(k + 1) * m].to_vec();
+        targets.n_frames = 1;
+    }
     // Segment lengths from the static trial (seed 001's pre-process), once.
     let model = if cfg.calibration.segment_lengths {
         let c = calibrate(

@@ -27,6 +27,8 @@
 //! bsp = "dempster"          # cgm only: dempster (default, as Plug-in Gait) | deleva
 //! hip = "davis"             # cgm only: davis (default) | harrington
 //! flat_foot = true          # cgm only: heel at the toe's height in the static foot
+//! static_frame = 90         # cgm only: calibrate from this frame of the static (0-based)
+//! foot_offsets = "static"   # cgm only: static (heel/toe of the static) | processing (PROCESSING:L/RStaticPlantFlex, L/RStaticRotOff)
 //!
 //! [markers]                 # optional
 //! rename = { "R.ASIS" = "RASI" }   # file label → model marker
@@ -161,6 +163,26 @@ pub struct ModelSection {
     /// `cgm`: flat-foot static (default true).
     #[serde(default)]
     pub flat_foot: Option<bool>,
+    /// `cgm`: where the static foot offsets come from: `static` (the static trial's
+    /// heel and toe, default) or `processing` (the static C3D's
+    /// `PROCESSING:L/RStaticPlantFlex` and `L/RStaticRotOff`, Nexus's own calibration).
+    #[serde(default)]
+    pub foot_offsets: Option<FootOffsets>,
+    /// `cgm`: calibrate from this one frame of the static file (0-based) instead of
+    /// the mean of all its frames — e.g. a standing frame of a motion trial when the
+    /// session has no static trial.
+    #[serde(default)]
+    pub static_frame: Option<usize>,
+}
+
+/// `[model] foot_offsets`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FootOffsets {
+    /// From the static trial's heel and toe markers.
+    Static,
+    /// Nexus's values in the static C3D's `PROCESSING` group.
+    Processing,
 }
 
 /// `[markers]`.
@@ -342,10 +364,14 @@ impl Session {
             );
         }
         if c.model.name != "cgm"
-            && (c.model.bsp.is_some() || c.model.hip.is_some() || c.model.flat_foot.is_some())
+            && (c.model.bsp.is_some()
+                || c.model.hip.is_some()
+                || c.model.flat_foot.is_some()
+                || c.model.static_frame.is_some()
+                || c.model.foot_offsets.is_some())
         {
             return err(format!(
-                "model.bsp / model.hip / model.flat_foot apply to model \"cgm\" only (model is \"{}\")",
+                "model.bsp / model.hip / model.flat_foot / model.static_frame / model.foot_offsets apply to model \"cgm\" only (model is \"{}\")",
                 c.model.name
             ));
         }
@@ -411,12 +437,42 @@ pub fn cgm_calibration(
     let is_c3d = static_path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
-    let processing = if is_c3d {
-        let p = crate::io::c3d::read_c3d_parameters(static_path)
-            .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
-        MeasurementValues::from_processing(|n| p.f64("PROCESSING", n))
+    let params = if is_c3d {
+        Some(
+            crate::io::c3d::read_c3d_parameters(static_path)
+                .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?,
+        )
     } else {
-        MeasurementValues::default()
+        None
+    };
+    let processing = params
+        .as_ref()
+        .map_or_else(MeasurementValues::default, |p| {
+            MeasurementValues::from_processing(|n| p.f64("PROCESSING", n))
+        });
+    let foot_offsets = match session.config.model.foot_offsets {
+        Some(FootOffsets::Processing) => {
+            let mut v = [[0.0; 2]; 2];
+            for (i, s) in ["L", "R"].into_iter().enumerate() {
+                for (j, n) in ["StaticPlantFlex", "StaticRotOff"].into_iter().enumerate() {
+                    v[j][i] = params
+                        .as_ref()
+                        .and_then(|p| p.f64("PROCESSING", &format!("{s}{n}")))
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            PipelineError::trial(
+                                &file,
+                                Stage::Calibrate,
+                                format!(
+                                    "model.foot_offsets = \"processing\", but the static trial has no PROCESSING:{s}{n} (rad)"
+                                ),
+                            )
+                        })?;
+                }
+            }
+            Some(v)
+        }
+        _ => None,
     };
     let values = session.config.subject.cgm_values().or(&processing);
     let mut notes = Vec::new();
@@ -426,13 +482,30 @@ pub fn cgm_calibration(
         &mut notes,
     )
     .map_err(|e| PipelineError::trial(&file, Stage::Calibrate, e.to_string()))?;
-    // Mean static marker positions (NaN frames skipped).
+    // Mean static marker positions (NaN frames skipped), or one chosen frame.
     let rename = &session.config.markers.rename;
+    let frames = match session.config.model.static_frame {
+        Some(k) if k >= trial.markers.n_frames => {
+            return Err(PipelineError::trial(
+                &file,
+                Stage::Calibrate,
+                format!(
+                    "model.static_frame = {k}, but the static trial has {} frames (0-based)",
+                    trial.markers.n_frames
+                ),
+            ));
+        }
+        Some(k) => k..k + 1,
+        None => 0..trial.markers.n_frames,
+    };
+    if let Some(k) = session.config.model.static_frame {
+        notes.push(format!("static calibration from frame {k} of {file}"));
+    }
     let mut mean = std::collections::BTreeMap::new();
     for (c, label) in trial.markers.labels.iter().enumerate() {
         let name = rename.get(label).cloned().unwrap_or_else(|| label.clone());
         let (mut sum, mut n) = (nalgebra::Vector3::zeros(), 0usize);
-        for k in 0..trial.markers.n_frames {
+        for k in frames.clone() {
             if let Some(p) = trial.markers.get(k, c)
                 && p.iter().all(|v| v.is_finite())
             {
@@ -449,6 +522,7 @@ pub fn cgm_calibration(
         bsp: m.bsp.unwrap_or_default(),
         hip: m.hip.unwrap_or_default(),
         flat_foot: m.flat_foot.unwrap_or(true),
+        foot_offsets,
     };
     let sub = session.subject();
     let subject = cgm::CgmSubject {

@@ -458,3 +458,155 @@ fn cgm_session_errors_name_what_is_missing() {
     let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
     assert!(e.contains("lacks marker") && e.contains("LASI"), "{e}");
 }
+
+/// vaila sit-to-stand (Vicon Nexus, PiG outputs in the files, no static trial): the
+/// `cgm` calibrated from one standing frame of trial 4 (`model.static_frame`), the
+/// subject values from that file's `PROCESSING`; left sagittal moments (plate 3, both
+/// feet, assigned to the left foot as Nexus did) and sagittal angles against PiG's.
+#[test]
+fn cgm_vaila_sts_vs_plug_in_gait() {
+    let Some(shared) = shared_dir() else { return };
+    let dir = shared.join("data/real/vaila-sit-to-stand");
+    let (mass, frame) = (14.5, 90);
+    // The calibration from that frame against Nexus's joint centres at that frame and
+    // its static foot offsets.
+    let stat = dir.join("sts_trial4_LC05.c3d");
+    let t = read_trial(&stat).unwrap();
+    let mut markers = BTreeMap::new();
+    for (c, l) in t.markers.labels.iter().enumerate() {
+        if let Some(p) = t.markers.get(frame, c) {
+            markers.insert(l.clone(), p);
+        }
+    }
+    let p = biodyn::io::c3d::read_c3d_parameters(&stat).unwrap();
+    let values = MeasurementValues::from_processing(|n| p.f64("PROCESSING", n));
+    let meas = Measurements::resolve(&values, "vaila", &mut vec![]).unwrap();
+    let subject = CgmSubject {
+        mass,
+        height: 1.03,
+        sex: Sex::Female,
+    };
+    let cal = cgm::calibrate(&markers, &meas, &subject, &CgmOptions::default(), "vaila").unwrap();
+    let mut worst: f64 = 0.0;
+    for s in ["L", "R"] {
+        for jc in ["HJC", "KJC", "AJC"] {
+            let d = 1e3
+                * (cal.joint_centres[&format!("{s}{jc}")] - markers[&format!("{s}{jc}")]).norm();
+            println!("vaila frame {frame}: {s}{jc} {d:.2} mm from Nexus's");
+            worst = worst.max(d);
+        }
+    }
+    for (i, s) in ["L", "R"].iter().enumerate() {
+        println!(
+            "vaila frame {frame}: {s} static plantarflexion {:.4} rad (PROCESSING {:.4}), rotation {:.4} (PROCESSING {:.4})",
+            cal.static_plantarflexion[i],
+            p.f64("PROCESSING", &format!("{s}STATICPLANTFLEX")).unwrap(),
+            cal.static_rotation[i],
+            p.f64("PROCESSING", &format!("{s}STATICROTOFF")).unwrap()
+        );
+    }
+    let sess = tmpdir("vaila");
+    let mut toml = format!(
+        "pipeline = \"cgm\"\nstatic = \"{}\"\n[subject]\nid = \"LC05\"\nmass_kg = {mass}\nheight_m = 1.03\nsex = \"female\"\n[model]\nname = \"cgm\"\nstatic_frame = {frame}\nfoot_offsets = \"processing\"\n",
+        stat.display()
+    );
+    for f in ["sts_trial4_LC05.c3d", "sts_trial5_LC05.c3d"] {
+        toml += &format!("[[trial]]\nfile = \"{}\"\n", dir.join(f).display());
+    }
+    toml += "[[plate]]\nnumber = 3\nbody = \"foot_l\"\n";
+    std::fs::write(sess.join("session.toml"), toml).unwrap();
+    let out = sess.join("out");
+    let rep = run(
+        &plan(&sess, Some(&out)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    for t in &rep.trials {
+        if let Err(e) = &t.result {
+            panic!("{}: {e}", t.name);
+        }
+    }
+    for f in ["sts_trial4_LC05.c3d", "sts_trial5_LC05.c3d"] {
+        let name = f.trim_end_matches(".c3d");
+        let rec = read_trial(dir.join(f)).unwrap();
+        let n = rec.markers.n_frames;
+        let pig = |label: &str| -> Vec<f64> {
+            let i = rec
+                .model_outputs
+                .index(label)
+                .unwrap_or_else(|| panic!("{f}: no {label}"));
+            (0..n)
+                .map(|k| rec.model_outputs.get(k, i).map_or(f64::NAN, |v| v[0]))
+                .collect()
+        };
+        let jm = Table::read_parquet(&out.join(name).join("joint_moments.parquet")).unwrap();
+        let ja = Table::read_parquet(&out.join(name).join("joint_angles.parquet")).unwrap();
+        let (fr, jn, ax, sag) = (
+            frames(&jm),
+            strs(&jm, "joint"),
+            strs(&jm, "expressed_in"),
+            f64s(&jm, "sagittal_nm"),
+        );
+        let (afr, ajn, aflex) = (frames(&ja), strs(&ja, "joint"), f64s(&ja, "flexion_deg"));
+        for (s, lo) in [("L", "l"), ("R", "r")] {
+            for (joint, pname) in [("hip", "Hip"), ("knee", "Knee"), ("ankle", "Ankle")] {
+                let jname = format!("{joint}_{lo}");
+                let mut ang = vec![f64::NAN; n];
+                for r in 0..afr.len() {
+                    if ajn[r] == jname && afr[r] < n {
+                        ang[afr[r]] = aflex[r];
+                    }
+                }
+                let (_, ar, arms) = agree(&ang, &pig(&format!("{s}{pname}Angles")));
+                let mut line = format!("{f} {jname}: sagittal angle r {ar:.3} RMS {arms:.2}°");
+                let mut moment = (f64::NAN, f64::NAN);
+                if s == "L" {
+                    let mut ours = vec![f64::NAN; n];
+                    for r in 0..fr.len() {
+                        if jn[r] == jname && ax[r] == "distal" && fr[r] < n {
+                            ours[fr[r]] = sag[r];
+                        }
+                    }
+                    let theirs: Vec<f64> = pig(&format!("{s}{pname}Moment"))
+                        .iter()
+                        .map(|m| m / 1000.0 * mass)
+                        .collect();
+                    let peak = theirs
+                        .iter()
+                        .filter(|x| x.is_finite())
+                        .fold(0.0_f64, |m, x| m.max(x.abs()));
+                    let (cnt, r, rms) = agree(&ours, &theirs);
+                    moment = (r, 100.0 * rms / peak);
+                    line += &format!(
+                        "; moment n {cnt} r {r:.3} RMS {rms:.2} N·m = {:.1} % of PiG peak {peak:.1} N·m",
+                        100.0 * rms / peak
+                    );
+                }
+                println!("{line}");
+                // Measured: hips and knees 0.00–0.02°, right ankle 1.08° / 2.86°,
+                // left ankle 9.35° / 10.74° (trial 4 / 5; docs/validation.md).
+                let allowed = if jname == "ankle_l" { 11.3 } else { 3.0 };
+                assert!(arms <= allowed, "{f} {jname}: angle RMS {arms:.2}°");
+                if s == "L" {
+                    let (r, pct) = moment;
+                    // Measured: hip r 1.000 / 0.999, 1.8 / 2.0 %; knee 0.996 / 0.983,
+                    // 9.8 / 7.7 %; ankle 0.985 / 0.978, 33.1 / 28.8 % of a 5 N·m peak.
+                    let (rmin, pmax) = if joint == "ankle" {
+                        (0.97, 35.0)
+                    } else {
+                        (0.95, 10.0)
+                    };
+                    assert!(
+                        r >= rmin && pct <= pmax,
+                        "{f} {jname}: moment r {r:.3}, {pct:.1} %"
+                    );
+                }
+            }
+        }
+    }
+    // Measured: 0.00 mm for all six.
+    assert!(worst < 0.05, "a joint centre is {worst:.3} mm from Nexus's");
+}

@@ -116,6 +116,12 @@ pub struct CgmOptions {
     /// Flat-foot static: the heel marker is taken at the toe marker's height for the
     /// anatomical foot's long axis (Plug-in Gait's "flat foot" option).
     pub flat_foot: bool,
+    /// Static foot offsets `[plantarflexion, rotation]` per side `[left, right]`
+    /// (rad, the conventions of [`CgmCalibration::static_plantarflexion`] and
+    /// [`CgmCalibration::static_rotation`], as Nexus's `PROCESSING:L/RStaticPlantFlex`
+    /// and `L/RStaticRotOff`): the anatomical foot is the ankle→toe foot turned by
+    /// them instead of the static's heel→toe line. `None`: from the heel and toe.
+    pub foot_offsets: Option<[Sided; 2]>,
 }
 
 impl Default for CgmOptions {
@@ -124,6 +130,7 @@ impl Default for CgmOptions {
             hip: HipRegression::Davis,
             bsp: BspTable::Dempster,
             flat_foot: true,
+            foot_offsets: None,
         }
     }
 }
@@ -266,10 +273,19 @@ pub fn calibrate(
         } else {
             hee
         };
-        let r_foot = foot_axes(&heel, &toe, &ankle_axis)
-            .ok_or_else(|| degenerate(&format!("foot_{lo}"), "HEE and TOE coincide"))?;
         let r_unc = foot_axes(&ajc, &toe, &ankle_axis)
             .ok_or_else(|| degenerate(&format!("foot_{lo}"), "AJC and TOE coincide"))?;
+        let r_foot = match opts.foot_offsets {
+            // The long axis in the uncorrected foot's axes: plantarflexion pf about
+            // its y (down positive), rotation ro about its z (medial positive).
+            Some([pf, ro]) => {
+                let side = if left { 1.0 } else { -1.0 };
+                let x = r_unc * Vector3::new(1.0, side * ro[i].tan(), pf[i].tan());
+                foot_axes(&Vector3::zeros(), &x, &ankle_axis)
+            }
+            None => foot_axes(&heel, &toe, &ankle_axis),
+        }
+        .ok_or_else(|| degenerate(&format!("foot_{lo}"), "HEE and TOE coincide"))?;
         let xf = r_unc.transpose() * r_foot.column(0);
         offsets.0[i] = xf.z.atan2(xf.x);
         offsets.1[i] = if left { -1.0 } else { 1.0 } * xf.y.atan2(xf.x);
