@@ -355,6 +355,16 @@ fn cgm_walking_vs_plug_in_gait() {
                 .collect()
         };
         let (f, m) = (keep(f64s(&res, "f_norm")), keep(f64s(&res, "m_norm")));
+        let (hz, vt): (Vec<f64>, Vec<f64>) = {
+            let (fx, fy, fz) = (
+                keep(f64s(&res, "fx")),
+                keep(f64s(&res, "fy")),
+                keep(f64s(&res, "fz")),
+            );
+            (0..fx.len())
+                .map(|k| (fx[k].hypot(fy[k]), fz[k].abs()))
+                .unzip()
+        };
         let (f, m) = (&f[..], &m[..]);
         println!(
             "{motion}: {} frames with every grounded foot on a plate",
@@ -369,6 +379,13 @@ fn cgm_walking_vs_plug_in_gait() {
             let w: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
             (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt()
         };
+        println!(
+            "{motion} root residual force: horizontal RMS {:.0} N peak {:.0} N, vertical RMS {:.0} N peak {:.0} N",
+            rmsv(&hz),
+            pk(&hz),
+            rmsv(&vt),
+            pk(&vt)
+        );
         println!(
             "{motion} root residual: force peak {:.0} N RMS {:.0} N, moment peak {:.0} N·m RMS {:.0} N·m (BW {:.0} N)",
             pk(f),
