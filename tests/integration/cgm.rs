@@ -441,6 +441,34 @@ fn cgm_session_errors_name_what_is_missing() {
     );
     let e = plan(&sess, None).unwrap_err().to_string();
     assert!(e.contains("model.bsp") && e.contains("sts13"), "{e}");
+    write(
+        "[model]\nname = \"sts13\"\nstatic_frame = 3\n",
+        Some(&dir.join("PiG_Calibration3_FF.c3d")),
+    );
+    let e = plan(&sess, None).unwrap_err().to_string();
+    assert!(
+        e.contains("model.static_frame") && e.contains("sts13"),
+        "{e}"
+    );
+    // A static frame past the static trial's end (95 frames) fails the calibration.
+    write(
+        "[model]\nname = \"cgm\"\nstatic_frame = 95\n",
+        Some(&dir.join("PiG_Calibration3_FF.c3d")),
+    );
+    let out95 = sess.join("out95");
+    let rep = run(
+        &plan(&sess, Some(&out95)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
+    assert!(
+        e.contains("static_frame = 95") && e.contains("95 frames"),
+        "{e}"
+    );
     // A static without PROCESSING (a TRC): the trial fails at calibration, naming the
     // first missing measurement, its PROCESSING parameter and the session key.
     write("[model]\nname = \"cgm\"\n", Some(&dir.join("Gait.trc")));
