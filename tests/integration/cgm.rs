@@ -6,8 +6,8 @@
 //!   origins Nexus wrote (`*FEP` hip end of the femur, `*FEO` femur origin = knee
 //!   centre, `*TIO` tibia origin = ankle centre), and the static foot offsets against
 //!   `PROCESSING:*STATICPLANTFLEX`;
-//! * `biodyn run` with `model = "cgm"`, the `gait` pipeline and `auto` plates on each
-//!   static + walking pair: stance-phase sagittal moments and sagittal angles against
+//! * `biodyn run` with `model = "cgm"`, the `cgm` pipeline (direct, Plug-in Gait
+//!   kinematics) and `auto` plates on each static + walking pair: stance-phase sagittal moments and sagittal angles against
 //!   PiG's, and the lower-body model's root residual.
 //!
 //! Thresholds are the measured values with a margin (see the docs for the numbers).
@@ -126,7 +126,8 @@ fn frames(t: &Table) -> Vec<usize> {
 /// Measured agreement per recording, side and joint (from this test's own output,
 /// docs/validation.md): stance sagittal moment `(r, RMS % of PiG's peak)` and sagittal
 /// angle RMS (deg, all frames), in the order hip, knee, ankle, left then right.
-/// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS.
+/// The test allows r 0.01 lower, 1.5 points more RMS and 0.5° more angle RMS (and
+/// asserts the issue's 3° for every angle).
 /// `(r, RMS % of PiG peak, angle RMS °)` of one joint.
 type Agreement = (f64, f64, f64);
 
@@ -134,23 +135,23 @@ const MEASURED: [(&str, [Agreement; 6]); 2] = [
     (
         "PiG_Motion3_FF.c3d",
         [
-            (0.988, 6.9, 1.03),
-            (0.993, 5.1, 2.20),
-            (0.999, 2.0, 2.62),
-            (0.980, 9.3, 0.88),
-            (0.984, 9.8, 2.19),
-            (0.999, 2.5, 2.03),
+            (0.990, 8.1, 0.01),
+            (0.995, 6.5, 0.02),
+            (0.998, 2.5, 0.30),
+            (0.982, 10.1, 0.01),
+            (0.988, 10.5, 0.03),
+            (0.998, 2.3, 0.18),
         ],
     ),
     (
         "PiG_Motion-FlatFoot-Full.c3d",
         [
-            (0.954, 13.5, 0.78),
-            (0.981, 7.0, 1.22),
-            (0.998, 2.4, 1.33),
-            (0.945, 11.0, 1.94),
-            (0.928, 25.2, 4.33),
-            (0.997, 2.4, 1.98),
+            (0.966, 11.7, 0.18),
+            (0.989, 6.3, 0.14),
+            (0.999, 2.0, 0.28),
+            (0.979, 9.5, 0.11),
+            (0.981, 11.7, 0.16),
+            (0.998, 2.3, 0.63),
         ],
     ),
 ];
@@ -309,8 +310,8 @@ fn cgm_walking_vs_plug_in_gait() {
                     "{motion} {jname}: RMS {pct:.1} % > {mpct} + 1.5"
                 );
                 assert!(
-                    arms <= mang + 0.5,
-                    "{motion} {jname}: angle RMS {arms:.2}° > {mang} + 0.5"
+                    arms <= mang + 0.5 && arms <= 3.0,
+                    "{motion} {jname}: angle RMS {arms:.2}° > {mang} + 0.5 or the issue's 3°"
                 );
                 if r < 0.95 || pct > 10.0 || arms > 3.0 {
                     target_misses.push(format!("{jname} (r {r:.3}, {pct:.1} %, {arms:.2}°)"));
@@ -354,6 +355,16 @@ fn cgm_walking_vs_plug_in_gait() {
                 .collect()
         };
         let (f, m) = (keep(f64s(&res, "f_norm")), keep(f64s(&res, "m_norm")));
+        let (hz, vt): (Vec<f64>, Vec<f64>) = {
+            let (fx, fy, fz) = (
+                keep(f64s(&res, "fx")),
+                keep(f64s(&res, "fy")),
+                keep(f64s(&res, "fz")),
+            );
+            (0..fx.len())
+                .map(|k| (fx[k].hypot(fy[k]), fz[k].abs()))
+                .unzip()
+        };
         let (f, m) = (&f[..], &m[..]);
         println!(
             "{motion}: {} frames with every grounded foot on a plate",
@@ -369,6 +380,13 @@ fn cgm_walking_vs_plug_in_gait() {
             (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt()
         };
         println!(
+            "{motion} root residual force: horizontal RMS {:.0} N peak {:.0} N, vertical RMS {:.0} N peak {:.0} N",
+            rmsv(&hz),
+            pk(&hz),
+            rmsv(&vt),
+            pk(&vt)
+        );
+        println!(
             "{motion} root residual: force peak {:.0} N RMS {:.0} N, moment peak {:.0} N·m RMS {:.0} N·m (BW {:.0} N)",
             pk(f),
             rmsv(f),
@@ -376,12 +394,12 @@ fn cgm_walking_vs_plug_in_gait() {
             rmsv(m),
             mass * 9.81
         );
-        // Measured (peak, RMS): force 168 / 51 N and 164 / 68 N, moment 49 / 21 and
-        // 36 / 13 N·m. Above the OpenSim checklist's 10–25 N force range, within its
+        // Measured (peak, RMS): force 186 / 69 N and 125 / 66 N, moment 53 / 19 and
+        // 42 / 16 N·m. Above the OpenSim checklist's 10–25 N force range, within its
         // 75 N·m moment limit.
         let (fpk, frms, mpk) = match motion {
-            "PiG_Motion3_FF.c3d" => (168.0, 51.0, 49.0),
-            _ => (164.0, 68.0, 36.0),
+            "PiG_Motion3_FF.c3d" => (186.0, 69.0, 53.0),
+            _ => (125.0, 66.0, 42.0),
         };
         assert!(
             pk(f) <= fpk * 1.1 && rmsv(f) <= frms * 1.1,
@@ -423,6 +441,34 @@ fn cgm_session_errors_name_what_is_missing() {
     );
     let e = plan(&sess, None).unwrap_err().to_string();
     assert!(e.contains("model.bsp") && e.contains("sts13"), "{e}");
+    write(
+        "[model]\nname = \"sts13\"\nstatic_frame = 3\n",
+        Some(&dir.join("PiG_Calibration3_FF.c3d")),
+    );
+    let e = plan(&sess, None).unwrap_err().to_string();
+    assert!(
+        e.contains("model.static_frame") && e.contains("sts13"),
+        "{e}"
+    );
+    // A static frame past the static trial's end (95 frames) fails the calibration.
+    write(
+        "[model]\nname = \"cgm\"\nstatic_frame = 95\n",
+        Some(&dir.join("PiG_Calibration3_FF.c3d")),
+    );
+    let out95 = sess.join("out95");
+    let rep = run(
+        &plan(&sess, Some(&out95)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
+    assert!(
+        e.contains("static_frame = 95") && e.contains("95 frames"),
+        "{e}"
+    );
     // A static without PROCESSING (a TRC): the trial fails at calibration, naming the
     // first missing measurement, its PROCESSING parameter and the session key.
     write("[model]\nname = \"cgm\"\n", Some(&dir.join("Gait.trc")));
@@ -456,4 +502,156 @@ fn cgm_session_errors_name_what_is_missing() {
     .unwrap();
     let e = rep.trials[0].result.as_ref().unwrap_err().to_string();
     assert!(e.contains("lacks marker") && e.contains("LASI"), "{e}");
+}
+
+/// vaila sit-to-stand (Vicon Nexus, PiG outputs in the files, no static trial): the
+/// `cgm` calibrated from one standing frame of trial 4 (`model.static_frame`), the
+/// subject values from that file's `PROCESSING`; left sagittal moments (plate 3, both
+/// feet, assigned to the left foot as Nexus did) and sagittal angles against PiG's.
+#[test]
+fn cgm_vaila_sts_vs_plug_in_gait() {
+    let Some(shared) = shared_dir() else { return };
+    let dir = shared.join("data/real/vaila-sit-to-stand");
+    let (mass, frame) = (14.5, 90);
+    // The calibration from that frame against Nexus's joint centres at that frame and
+    // its static foot offsets.
+    let stat = dir.join("sts_trial4_LC05.c3d");
+    let t = read_trial(&stat).unwrap();
+    let mut markers = BTreeMap::new();
+    for (c, l) in t.markers.labels.iter().enumerate() {
+        if let Some(p) = t.markers.get(frame, c) {
+            markers.insert(l.clone(), p);
+        }
+    }
+    let p = biodyn::io::c3d::read_c3d_parameters(&stat).unwrap();
+    let values = MeasurementValues::from_processing(|n| p.f64("PROCESSING", n));
+    let meas = Measurements::resolve(&values, "vaila", &mut vec![]).unwrap();
+    let subject = CgmSubject {
+        mass,
+        height: 1.03,
+        sex: Sex::Female,
+    };
+    let cal = cgm::calibrate(&markers, &meas, &subject, &CgmOptions::default(), "vaila").unwrap();
+    let mut worst: f64 = 0.0;
+    for s in ["L", "R"] {
+        for jc in ["HJC", "KJC", "AJC"] {
+            let d = 1e3
+                * (cal.joint_centres[&format!("{s}{jc}")] - markers[&format!("{s}{jc}")]).norm();
+            println!("vaila frame {frame}: {s}{jc} {d:.2} mm from Nexus's");
+            worst = worst.max(d);
+        }
+    }
+    for (i, s) in ["L", "R"].iter().enumerate() {
+        println!(
+            "vaila frame {frame}: {s} static plantarflexion {:.4} rad (PROCESSING {:.4}), rotation {:.4} (PROCESSING {:.4})",
+            cal.static_plantarflexion[i],
+            p.f64("PROCESSING", &format!("{s}STATICPLANTFLEX")).unwrap(),
+            cal.static_rotation[i],
+            p.f64("PROCESSING", &format!("{s}STATICROTOFF")).unwrap()
+        );
+    }
+    let sess = tmpdir("vaila");
+    let mut toml = format!(
+        "pipeline = \"cgm\"\nstatic = \"{}\"\n[subject]\nid = \"LC05\"\nmass_kg = {mass}\nheight_m = 1.03\nsex = \"female\"\n[model]\nname = \"cgm\"\nstatic_frame = {frame}\nfoot_offsets = \"processing\"\n",
+        stat.display()
+    );
+    for f in ["sts_trial4_LC05.c3d", "sts_trial5_LC05.c3d"] {
+        toml += &format!("[[trial]]\nfile = \"{}\"\n", dir.join(f).display());
+    }
+    toml += "[[plate]]\nnumber = 3\nbody = \"foot_l\"\n";
+    std::fs::write(sess.join("session.toml"), toml).unwrap();
+    let out = sess.join("out");
+    let rep = run(
+        &plan(&sess, Some(&out)).unwrap(),
+        &RunOptions {
+            jobs: 1,
+            progress: false,
+        },
+    )
+    .unwrap();
+    for t in &rep.trials {
+        if let Err(e) = &t.result {
+            panic!("{}: {e}", t.name);
+        }
+    }
+    for f in ["sts_trial4_LC05.c3d", "sts_trial5_LC05.c3d"] {
+        let name = f.trim_end_matches(".c3d");
+        let rec = read_trial(dir.join(f)).unwrap();
+        let n = rec.markers.n_frames;
+        let pig = |label: &str| -> Vec<f64> {
+            let i = rec
+                .model_outputs
+                .index(label)
+                .unwrap_or_else(|| panic!("{f}: no {label}"));
+            (0..n)
+                .map(|k| rec.model_outputs.get(k, i).map_or(f64::NAN, |v| v[0]))
+                .collect()
+        };
+        let jm = Table::read_parquet(&out.join(name).join("joint_moments.parquet")).unwrap();
+        let ja = Table::read_parquet(&out.join(name).join("joint_angles.parquet")).unwrap();
+        let (fr, jn, ax, sag) = (
+            frames(&jm),
+            strs(&jm, "joint"),
+            strs(&jm, "expressed_in"),
+            f64s(&jm, "sagittal_nm"),
+        );
+        let (afr, ajn, aflex) = (frames(&ja), strs(&ja, "joint"), f64s(&ja, "flexion_deg"));
+        for (s, lo) in [("L", "l"), ("R", "r")] {
+            for (joint, pname) in [("hip", "Hip"), ("knee", "Knee"), ("ankle", "Ankle")] {
+                let jname = format!("{joint}_{lo}");
+                let mut ang = vec![f64::NAN; n];
+                for r in 0..afr.len() {
+                    if ajn[r] == jname && afr[r] < n {
+                        ang[afr[r]] = aflex[r];
+                    }
+                }
+                let (_, ar, arms) = agree(&ang, &pig(&format!("{s}{pname}Angles")));
+                let mut line = format!("{f} {jname}: sagittal angle r {ar:.3} RMS {arms:.2}°");
+                let mut moment = (f64::NAN, f64::NAN);
+                if s == "L" {
+                    let mut ours = vec![f64::NAN; n];
+                    for r in 0..fr.len() {
+                        if jn[r] == jname && ax[r] == "distal" && fr[r] < n {
+                            ours[fr[r]] = sag[r];
+                        }
+                    }
+                    let theirs: Vec<f64> = pig(&format!("{s}{pname}Moment"))
+                        .iter()
+                        .map(|m| m / 1000.0 * mass)
+                        .collect();
+                    let peak = theirs
+                        .iter()
+                        .filter(|x| x.is_finite())
+                        .fold(0.0_f64, |m, x| m.max(x.abs()));
+                    let (cnt, r, rms) = agree(&ours, &theirs);
+                    moment = (r, 100.0 * rms / peak);
+                    line += &format!(
+                        "; moment n {cnt} r {r:.3} RMS {rms:.2} N·m = {:.1} % of PiG peak {peak:.1} N·m",
+                        100.0 * rms / peak
+                    );
+                }
+                println!("{line}");
+                // Measured: hips and knees 0.00–0.02°, right ankle 1.08° / 2.86°,
+                // left ankle 9.35° / 10.74° (trial 4 / 5; docs/validation.md).
+                let allowed = if jname == "ankle_l" { 11.3 } else { 3.0 };
+                assert!(arms <= allowed, "{f} {jname}: angle RMS {arms:.2}°");
+                if s == "L" {
+                    let (r, pct) = moment;
+                    // Measured: hip r 1.000 / 0.999, 1.8 / 2.0 %; knee 0.996 / 0.983,
+                    // 9.8 / 7.7 %; ankle 0.985 / 0.978, 33.1 / 28.8 % of a 5 N·m peak.
+                    let (rmin, pmax) = if joint == "ankle" {
+                        (0.97, 35.0)
+                    } else {
+                        (0.95, 10.0)
+                    };
+                    assert!(
+                        r >= rmin && pct <= pmax,
+                        "{f} {jname}: moment r {r:.3}, {pct:.1} %"
+                    );
+                }
+            }
+        }
+    }
+    // Measured: 0.00 mm for all six.
+    assert!(worst < 0.05, "a joint centre is {worst:.3} mm from Nexus's");
 }
