@@ -89,6 +89,8 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
         "z_gap": d.z_gap,
         "z_after": d.z_after,
         "verdict_paragraph": crate::report::gap::verdict_paragraph(&d),
+        "attribution": d.attribution,
+        "attribution_exact": d.attribution_exact,
         "selected_estimates": d.selected.iter().filter_map(|s| d.effects.iter().find(|e| &e.name == s)).map(|e| serde_json::json!({
             "effect": e.name,
             "correct": crate::report::gap::correct_argument(e),
@@ -251,6 +253,10 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
     .push(
         "closed_fraction",
         Column::F64(rows.iter().map(|r| r.1.closed_fraction).collect()),
+    )
+    .push(
+        "shapley_share",
+        Column::F64(rows.iter().map(|r| r.1.shapley_share).collect()),
     )
     .push(
         "accepted",

@@ -17,7 +17,8 @@ use super::channels::{
 };
 use super::effects::{Param, SigInput, Signature, library};
 use super::refit::{RefitInput, RefitSolver, pipeline_cost, refit};
-use super::twin::{NoiseModel, Twin, run_twin};
+use super::shapley::{HeldOutGame, shapley};
+use super::twin::{NoiseModel, Twin, run_twin_with};
 use super::wls::{Column, Data, SetStats, mean_sd, normal, prepare, principal_cos, stats};
 pub use super::wls::{TIME_BLOCKS, WEIGHT_HALF_WINDOW_S};
 use super::{GapError, GapSession};
@@ -55,6 +56,10 @@ pub struct DiagnosisOptions {
     /// Cut-off of the twin's raw-band base fit as a multiple of the pipeline's
     /// ([`super::twin::RAW_BAND_FACTOR`]; 0 = the pipeline's own fit).
     pub twin_band_factor: f64,
+    /// Under GCV marker smoothing: crossover (Hz) of the COM fusion that builds the
+    /// twin's truth motion ([`super::twin::fused_fit`], default
+    /// [`super::twin::TWIN_FUSION_HZ`]; 0 = the trial's own GCV fit).
+    pub twin_fusion_hz: f64,
     /// 1-D solver of the coordinate-wise nonlinear refit.
     pub refit_solver: RefitSolver,
     /// Single effects paired in the pair screen.
@@ -73,6 +78,7 @@ impl Default for DiagnosisOptions {
             z_accept: 3.0,
             false_gap_rate: 0.01,
             twin_band_factor: super::twin::RAW_BAND_FACTOR,
+            twin_fusion_hz: super::twin::TWIN_FUSION_HZ,
             refit_solver: RefitSolver::Brent,
             min_closed: 0.5,
             top_pairs: 6,
@@ -153,6 +159,25 @@ pub struct EffectResult {
     pub selected: bool,
     /// Nonlinear refit through the pipeline done.
     pub refit: bool,
+    /// Shapley share of the held-out closure of the selected set (`φ_i / v(all)`,
+    /// [`super::shapley`]); NaN for an effect that is not selected.
+    pub shapley_share: f64,
+}
+
+/// One selected effect's Shapley attribution of the held-out gain of the selected set
+/// ([`super::shapley`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Attribution {
+    /// Effect.
+    pub effect: String,
+    /// Shapley value `φ_i`: the held-out weighted cost it removes, averaged over
+    /// every order of adding the selected effects.
+    pub shapley: f64,
+    /// Share of the selected set's held-out gain `φ_i / v(all)` (the shares add up to 1).
+    pub share: f64,
+    /// `φ_i` over the structured gap (cost above the twin's mean): the fraction of the
+    /// gap this effect closes (NaN where the structured gap is not positive).
+    pub closed_fraction: f64,
 }
 
 /// Two near-collinear effects.
@@ -280,6 +305,10 @@ pub struct Diagnosis {
     pub closed_fraction: f64,
     /// See [`Diagnosis::closed_fraction`].
     pub closed_ci90: (f64, f64),
+    /// Shapley attribution of the selected set's held-out gain, in selection order.
+    pub attribution: Vec<Attribution>,
+    /// Whether [`Diagnosis::attribution`] is exact (all subsets) or sampled.
+    pub attribution_exact: bool,
     /// Single effects ranked by `z_H`, then pairs.
     pub effects: Vec<EffectResult>,
     /// Pair screen.
@@ -468,12 +497,13 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         }
         lib.retain(|e| names.iter().any(|n| e.name().starts_with(n.as_str())));
     }
-    let twin = run_twin(
+    let twin = run_twin_with(
         session,
         opts.replicas.max(4),
         opts.jobs,
         opts.seed,
         opts.twin_band_factor,
+        opts.twin_fusion_hz,
     )?;
     let data = prepare(session, &ch, &twin);
     // Signatures.
@@ -585,6 +615,7 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
                     .all(|((_, p), v)| *v >= p.bounds.0 && *v <= p.bounds.1),
             selected: false,
             refit: false,
+            shapley_share: f64::NAN,
         }
     };
     // Single effects.
@@ -596,22 +627,26 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
             (e, st, r)
         })
         .collect();
-    // Rank: accepted effects first, by held-out gain; among accepted effects whose
-    // gain is within one twin-cost SD of the best (differences the noise cannot
+    // Rank: accepted effects first, by held-out gain beyond the gain the effect makes
+    // on the twin's noise alone (`ΔH − null mean`: an effect whose signature fits the
+    // pipeline's own systematic residual — the filter mismatch fits the smoothing's
+    // seat-off residual, null mean ≈ 260 — is not credited with it); among accepted
+    // effects within one twin-cost SD of the best (differences the noise cannot
     // resolve), the one with the fewest parameters leads.
+    let excess = |r: &EffectResult| r.delta_heldout - r.null_mean;
     singles.sort_by(|a, b| {
         b.2.accepted
             .cmp(&a.2.accepted)
-            .then(b.2.delta_heldout.total_cmp(&a.2.delta_heldout))
+            .then(excess(&b.2).total_cmp(&excess(&a.2)))
     });
     if let Some(best) = singles
         .first()
         .filter(|s| s.2.accepted)
-        .map(|s| s.2.delta_heldout)
+        .map(|s| excess(&s.2))
     {
         let np = |e: usize| lib[e].params().len();
         if let Some(lead) = (0..singles.len())
-            .filter(|&i| singles[i].2.accepted && singles[i].2.delta_heldout >= best - tc_sd)
+            .filter(|&i| singles[i].2.accepted && excess(&singles[i].2) >= best - tc_sd)
             .min_by_key(|&i| (np(singles[i].0), i))
         {
             let s = singles.remove(lead);
@@ -663,9 +698,9 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
                 let (cols, prior, _) = set_cols(&set);
                 let st = stats(&normal(&data, &cols, &prior));
                 // Null of the increment: the two nulls' difference (SDs combined).
-                let inc = st.dh - base.dh;
+                let inc = st.dh - base.dh - (st.null_mean - base.null_mean);
                 let null_inc_sd = (st.null_sd.powi(2) + base.null_sd.powi(2)).sqrt();
-                let z = (inc - (st.null_mean - base.null_mean)) / null_inc_sd.max(1e-12);
+                let z = inc / null_inc_sd.max(1e-12);
                 let plausible = set_cols(&set)
                     .2
                     .iter()
@@ -681,6 +716,79 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
                     current = Some(st);
                 }
                 None => break,
+            }
+        }
+        // Parsimony over sets: greedy selection can take a many-parameter effect that
+        // absorbs parts of two real ones (a thigh COM shift for a COP offset and a
+        // gain). When the selection explains the gap, the set that also explains it —
+        // held-out gain within one twin-cost SD of the selection's (a difference the
+        // noise cannot resolve), remaining cost within the threshold, plausible, no
+        // confounded pair, every member's increment beyond its null — with the fewest
+        // parameters is kept (the rule the single-effect ranking uses).
+        if selected.len() >= 2 && z_of(current.as_ref().expect("set")) <= thresholds.cost_z {
+            let mut pool: Vec<usize> = selected.clone();
+            for s in singles.iter().filter(|s| s.2.accepted).take(opts.top_pairs) {
+                if !pool.contains(&s.0) {
+                    pool.push(s.0);
+                }
+            }
+            let np = |set: &[usize]| set.iter().map(|&e| lib[e].params().len()).sum::<usize>();
+            let base_dh = current.as_ref().map(|c| c.dh - c.null_mean).expect("set");
+            let mut cache: std::collections::HashMap<Vec<usize>, SetStats> = Default::default();
+            let mut stats_of = |set: &[usize]| -> SetStats {
+                let mut key = set.to_vec();
+                key.sort_unstable();
+                cache
+                    .entry(key)
+                    .or_insert_with(|| {
+                        let (cols, prior, _) = set_cols(set);
+                        stats(&normal(&data, &cols, &prior))
+                    })
+                    .clone()
+            };
+            let mut best: (Vec<usize>, usize, f64) = (selected.clone(), np(&selected), base_dh);
+            let n = pool.len();
+            for mask in 1u32..(1 << n) {
+                let set: Vec<usize> = (0..n)
+                    .filter(|i| mask & (1 << i) != 0)
+                    .map(|i| pool[i])
+                    .collect();
+                if set.len() > selected.len() || np(&set) >= best.1 {
+                    continue;
+                }
+                let st = stats_of(&set);
+                let plausible = set_cols(&set)
+                    .2
+                    .iter()
+                    .zip(st.theta.iter())
+                    .all(|((_, p), v)| *v >= p.bounds.0 && *v <= p.bounds.1);
+                if !plausible
+                    || st.dh - st.null_mean < base_dh - tc_sd
+                    || z_of(&st) > thresholds.cost_z
+                {
+                    continue;
+                }
+                let members_count = set.iter().all(|&m| {
+                    let rest: Vec<usize> = set.iter().copied().filter(|&x| x != m).collect();
+                    if rest.is_empty() {
+                        return true;
+                    }
+                    let r = stats_of(&rest);
+                    let sd = (st.null_sd.powi(2) + r.null_sd.powi(2)).sqrt();
+                    ((st.dh - r.dh) - (st.null_mean - r.null_mean)) / sd.max(1e-12) > opts.z_accept
+                });
+                let unconfounded = set.iter().enumerate().all(|(i, &a)| {
+                    set[i + 1..].iter().all(|&b| {
+                        principal_cos(&data, &set_cols(&[a]).0, &set_cols(&[b]).0) <= CONFOUND_COS
+                    })
+                });
+                if members_count && unconfounded {
+                    best = (set.clone(), np(&set), st.dh - st.null_mean);
+                }
+            }
+            if best.0 != selected {
+                current = Some(stats_of(&best.0));
+                selected = best.0;
             }
         }
     }
@@ -777,6 +885,29 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
     } else {
         Verdict::Explained
     };
+    // Shapley attribution of the selected set's held-out gain: v(S) the held-out gain
+    // of each subset S, from one set of normal equations over the set's columns.
+    let (attribution, attribution_exact) = if selected.is_empty() {
+        (Vec::new(), true)
+    } else {
+        let (cols, prior, _) = set_cols(&selected);
+        let nm = normal(&data, &cols, &prior);
+        let sizes: Vec<usize> = selected.iter().map(|&e| lib[e].params().len()).collect();
+        let game = HeldOutGame::new(&nm, &sizes);
+        let (phi, exact) = shapley(game.players(), &mut |m| game.value(m), opts.seed);
+        let total: f64 = phi.iter().sum();
+        let rows = selected
+            .iter()
+            .zip(&phi)
+            .map(|(&e, &p)| Attribution {
+                effect: lib[e].name(),
+                shapley: p,
+                share: p / total,
+                closed_fraction: share(p),
+            })
+            .collect();
+        (rows, exact)
+    };
     // Rank list: singles, the selected flagged; the final set's refit estimates replace
     // the single's when one effect was selected.
     let mut effects: Vec<EffectResult> = singles.iter().map(|s| s.2.clone()).collect();
@@ -788,6 +919,11 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
     {
         *e = fr.clone();
         e.selected = true;
+    }
+    for e in &mut effects {
+        if let Some(a) = attribution.iter().find(|a| a.effect == e.name) {
+            e.shapley_share = a.share;
+        }
     }
     // Confounds among the leading singles (and the selected).
     let mut conf_set: Vec<usize> = singles.iter().take(opts.top_pairs).map(|s| s.0).collect();
@@ -901,6 +1037,8 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
         selected: selected.iter().map(|&e| lib[e].name()).collect(),
         closed_fraction,
         closed_ci90,
+        attribution,
+        attribution_exact,
         effects,
         pairs,
         confounds,

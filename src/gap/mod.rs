@@ -23,6 +23,8 @@
 //!   confound report, nonlinear refit through the pipeline, leave-one-trial-out (or
 //!   time-block) selection against the twin's null, and the verdict: `null`,
 //!   `explained` or `unexplained, structured`.
+//! * [`shapley`] — Shapley attribution of the held-out closure over the selected
+//!   effects (exact up to six, sampled permutations beyond).
 //!
 //! * [`correct`] — accepted effects applied before `biodyn run` processes a session
 //!   (`--correct`, `[corrections]`), through the pipeline's `TrialCorrection` hook.
@@ -34,6 +36,7 @@ pub mod correct;
 pub mod diagnose;
 pub mod effects;
 mod refit;
+pub mod shapley;
 pub mod twin;
 mod wls;
 

@@ -376,6 +376,59 @@ pub fn raw_band_fit(
     )?)
 }
 
+/// Crossover (Hz) of the COM fusion that builds the twin's truth motion under GCV
+/// smoothing ([`fused_fit`]): the `sts` pipeline's `[forces] com_fusion_hz`.
+pub const TWIN_FUSION_HZ: f64 = 1.0;
+
+/// The twin's truth motion under GCV smoothing: trial `t`'s fit with the whole-body
+/// translation corrected by the COM fusion (`pipeline::com_fusion`) at `crossover_hz`,
+/// so that the motion's COM acceleration above the crossover is the plates' (the
+/// seat-off braking pulse the GCV spline removed from the markers is back in the
+/// motion, as a rigid translation of about a millimetre), and the dynamics re-run on
+/// it. Re-synthesised from it ([`twin_base`]), the twin's markers carry that pulse and
+/// its consistent loads keep it; the replicas' GCV smoothing then removes it again as
+/// it did from the trial, so the twin reproduces the smoothing's seat-off residual
+/// (docs/methods/gap.md "Twin under GCV smoothing"). The fusion is used for the twin
+/// only: the diagnosed trial stays unfused. `None` when the fusion refuses the trial
+/// (no free root, an unapplied loaded plate, a low-band disagreement above
+/// `[residuals] max_force_n`, runs too short): the twin then uses the trial's own fit.
+pub fn fused_fit(
+    session: &GapSession,
+    t: &super::GapTrial,
+    crossover_hz: f64,
+) -> Result<Option<SolvedTrial>, GapError> {
+    use crate::pipeline::com_fusion::{FusionSettings, fuse_com_acceleration};
+    let s = &t.solved;
+    let cfg = &session.context.pipeline;
+    let settings = FusionSettings {
+        crossover_hz,
+        cop_threshold_n: cfg.forces.cop_threshold_n,
+        max_low_band_force_n: cfg.residuals.max_force_n,
+    };
+    let mut f = s.clone();
+    let file = format!("{} (twin truth motion)", t.file);
+    let outcome = fuse_com_acceleration(
+        &s.model,
+        &mut f.solved.trajectory.q,
+        &mut f.v,
+        &mut f.a,
+        &s.plates,
+        &s.assignments,
+        s.targets.rate_hz,
+        &settings,
+        &file,
+    )?;
+    if outcome.skipped.is_some() {
+        return Ok(None);
+    }
+    let inp = session.context.inputs(&t.name, &file);
+    let (plates, dynamics) =
+        crate::pipeline::trial::redo_dynamics(&inp, &f, s.raw_plates.clone(), None)?;
+    f.plates = plates;
+    f.dynamics = dynamics;
+    Ok(Some(f))
+}
+
 /// One noisy replica of a twin base.
 pub fn replica(
     base: &TwinBase,
@@ -425,6 +478,19 @@ pub fn run_twin(
     seed: u64,
     band_factor: f64,
 ) -> Result<Twin, GapError> {
+    run_twin_with(session, n_replicas, jobs, seed, band_factor, TWIN_FUSION_HZ)
+}
+
+/// [`run_twin`], with the crossover of the COM fusion that builds the twin's truth
+/// motion under GCV smoothing ([`fused_fit`]; 0: the trial's own GCV fit).
+pub fn run_twin_with(
+    session: &GapSession,
+    n_replicas: usize,
+    jobs: usize,
+    seed: u64,
+    band_factor: f64,
+    fusion_hz: f64,
+) -> Result<Twin, GapError> {
     let t0 = std::time::Instant::now();
     let noise = measure_noise(session);
     let thr = session.context.pipeline.forces.cop_threshold_n;
@@ -433,10 +499,17 @@ pub fn run_twin(
         // Under GCV the raw-band fit carries the marker noise, twice differentiated,
         // into the consistent plate loads, which the plates' 20 Hz band keeps (twin
         // cost 30× a clean trial's, docs/methods/gap.md "Twin under GCV smoothing"):
-        // the twin is re-synthesised from the pipeline's own GCV fit.
-        bases.push(if band_factor > 0.0 && !uses_gcv(session) {
+        // the twin is re-synthesised from the pipeline's own GCV fit, its whole-body
+        // translation made to follow the plates above `fusion_hz` (`fused_fit`).
+        let gcv = uses_gcv(session);
+        bases.push(if band_factor > 0.0 && !gcv {
             let hi = raw_band_fit(session, t, band_factor)?;
             twin_base(&hi, thr)
+        } else if gcv && fusion_hz > 0.0 {
+            match fused_fit(session, t, fusion_hz)? {
+                Some(f) => twin_base(&f, thr),
+                None => twin_base(&t.solved, thr),
+            }
         } else {
             twin_base(&t.solved, thr)
         });

@@ -182,6 +182,7 @@ pub(super) fn solve_sym(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
         .unwrap_or_else(|| DVector::zeros(b.len()))
 }
 
+#[derive(Clone)]
 pub(super) struct SetStats {
     pub(super) theta: DVector<f64>,
     pub(super) theta_twin_sd: DVector<f64>,

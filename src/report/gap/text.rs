@@ -172,6 +172,16 @@ pub fn verdict_paragraph(d: &Diagnosis) -> String {
                     &what[1..],
                 )
             };
+            if d.attribution.len() > 1 {
+                s.push_str(&format!(
+                    " (Shapley shares of that closure: {})",
+                    d.attribution
+                        .iter()
+                        .map(|a| format!("{} {:.0} %", a.effect, 100.0 * a.share))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
             if d.shrinkage.iter().any(|r| r.component == "Fz") {
                 s.push_str(&format!(
                     " (held-out vertical residual {} → {} % BW RMS; noise floor {} % BW)",
