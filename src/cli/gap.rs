@@ -20,7 +20,8 @@ use crate::table::{Column, Table};
 /// Arguments of `biodyn gap`.
 #[derive(Debug, Args)]
 pub struct GapArgs {
-    /// Session folder holding `session.toml`.
+    /// Session folder holding `session.toml`, or an IMU arm study folder holding
+    /// `study.toml` (G4: the IMU gap).
     pub session: PathBuf,
     /// Output folder (default `SESSION/biodyn-out/gap`).
     #[arg(long)]
@@ -43,6 +44,19 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
             "--replicas must be at least 4 (half weigh, half give the null), got {}",
             args.replicas
         );
+    }
+    if args.session.join("study.toml").is_file() && !args.session.join("session.toml").is_file() {
+        super::gap_arm::run_study(
+            &args.session,
+            args.out.as_deref(),
+            &crate::gap::imu::ImuDiagnosisOptions {
+                replicas: args.replicas,
+                jobs: args.jobs.max(1),
+                effects: args.effects.clone(),
+                ..Default::default()
+            },
+        )?;
+        return Ok(ExitCode::SUCCESS);
     }
     let p = plan(&args.session, None)?;
     if let Some(t) = p.trials.iter().find(|t| t.forces.is_some()) {

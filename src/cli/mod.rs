@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 mod arm;
 mod gap;
+pub mod gap_arm;
 mod id;
 mod identify;
 mod ik;

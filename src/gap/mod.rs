@@ -27,12 +27,16 @@
 //! * [`correct`] — accepted effects applied before `biodyn run` processes a session
 //!   (`--correct`, `[corrections]`), through the pipeline's `TrialCorrection` hook.
 //!
+//! * [`imu`] — G4, the IMU gap of the arm study (measured specific force and rate
+//!   against the fitted arm at each sensor's pose), with its own effect library.
+//!
 //! No file is read or written here: `biodyn gap` (the CLI) owns the I/O.
 
 pub mod channels;
 pub mod correct;
 pub mod diagnose;
 pub mod effects;
+pub mod imu;
 mod refit;
 pub mod twin;
 mod wls;

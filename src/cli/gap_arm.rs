@@ -1,0 +1,256 @@
+//! `biodyn gap STUDY_DIR` on an IMU arm study (a folder with `study.toml`): the G4
+//! diagnosis of `gap::imu`, with the arm study's own trial processing
+//! (`report::arm::process::process_trial`) as its [`ArmFitter`], and the tables
+//! `gap_map`, `gap_effects`, `gap_shrinkage`, `gap_confounds` (CSV + Parquet) and
+//! `gap_summary.json`.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::gap::imu::{
+    ArmDiagnosis, ArmFit, ArmFitter, ArmGapTrial, ImuDiagnosisOptions, SensorSeries, diagnose_arm,
+};
+use crate::imu::sync::synchronise;
+use crate::io::imu::ImuSensor;
+use crate::report::arm::config::ArmStudy;
+use crate::report::arm::process::{SEGMENTS, process_trial};
+use crate::report::arm::runner::{read_sensor, settings_for};
+use crate::table::{Column, Table};
+
+/// The arm study's processing as the G4 fitter.
+pub struct StudyFitter<'a> {
+    /// The loaded study.
+    pub study: &'a ArmStudy,
+}
+
+impl ArmFitter for StudyFitter<'_> {
+    fn fit(&self, k: usize, sensors: &[ImuSensor; 3]) -> Result<ArmFit, String> {
+        let t = &self.study.trials[k];
+        let table = self.study.config.subjects[t.subject].table();
+        let settings = settings_for(self.study, k);
+        if sensors.iter().any(|s| s.gyro.is_none() || s.acc.is_none()) {
+            return Err("G4 needs a gyroscope and an accelerometer on every sensor".into());
+        }
+        let out = process_trial(sensors, &table, &settings)?;
+        let synced = synchronise(sensors, settings.rate_hz, false).map_err(|e| e.to_string())?;
+        if synced.time_s.len() != out.time_s.len() {
+            return Err(format!(
+                "the synchronised sensors have {} samples, the processed trial {}",
+                synced.time_s.len(),
+                out.time_s.len()
+            ));
+        }
+        let n = out.time_s.len();
+        let fs = settings.rate_hz;
+        let i0 = (settings.reference_s.0 * fs).ceil().max(0.0) as usize;
+        let i1 = ((settings.reference_s.1 * fs).floor() as usize + 1).min(n);
+        let seg = &table.segments;
+        let measured: [SensorSeries; 3] = std::array::from_fn(|i| {
+            let s = &synced.sensors[i];
+            SensorSeries {
+                gyro: s.gyro.clone(),
+                acc: s.acc.clone(),
+                quat: s.quat.clone(),
+            }
+        });
+        Ok(ArmFit {
+            time_s: out.time_s.clone(),
+            start_device_s: out.start_device_s,
+            rate_hz: fs,
+            q: out.q.clone(),
+            qd: out.qd.clone(),
+            qdd: out.qdd.clone(),
+            lab_in_earth: out.calibration.r_el(),
+            sensor_to_segment: std::array::from_fn(|i| out.calibration.r_sb(i)),
+            lengths_m: [seg[0].length, seg[1].length, seg[2].length],
+            reference: i0..i1,
+            measured,
+        })
+    }
+}
+
+/// Read every trial's sensors of a loaded study.
+pub fn read_trials(study: &ArmStudy) -> Result<Vec<ArmGapTrial>> {
+    let mut out = Vec::new();
+    for t in &study.trials {
+        let mut sensors = Vec::new();
+        for (i, (path, _, _)) in t.sensors.iter().enumerate() {
+            sensors.push(
+                read_sensor(path, SEGMENTS[i])
+                    .map_err(anyhow::Error::msg)
+                    .with_context(|| format!("reading {}", path.display()))?,
+            );
+        }
+        out.push(ArmGapTrial {
+            name: format!("{}/{}", t.subject_id, t.trial_id),
+            sensors: sensors.try_into().expect("3 sensors"),
+        });
+    }
+    Ok(out)
+}
+
+/// Diagnose the study in `dir` and write the tables into `out`.
+pub fn run_study(
+    dir: &Path,
+    out: Option<&Path>,
+    opts: &ImuDiagnosisOptions,
+) -> Result<ArmDiagnosis> {
+    let study = ArmStudy::load(dir)?;
+    let trials = read_trials(&study)?;
+    let d = diagnose_arm(&trials, &StudyFitter { study: &study }, opts)?;
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| dir.join("biodyn-out").join("gap"));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    for t in tables(&d) {
+        t.write_csv(&out.join(format!("{}.csv", t.name)))?;
+        t.write_parquet(&out.join(format!("{}.parquet", t.name)))?;
+    }
+    let summary = serde_json::json!({
+        "schema": "biodyn.gap.imu/1",
+        "study": study.file.display().to_string(),
+        "verdict": d.verdict,
+        "text": d.text,
+        "selected": d.selected,
+        "closed_fraction": d.closed_fraction,
+        "z_gap": d.z_gap,
+        "z_after": d.z_after,
+        "max_cell_z": d.max_cell_z,
+        "max_cell_z_after": d.max_cell_z_after,
+        "thresholds": d.thresholds,
+        "cost": d.cost,
+        "twin_cost_mean": d.twin_cost_mean,
+        "twin_cost_sd": d.twin_cost_sd,
+        "noise": d.noise,
+        "sensor_positions_m": d.sensor_positions_m,
+        "replicas": d.replicas,
+        "fits": d.fits,
+        "twin_seconds": d.twin_seconds,
+        "seconds": d.seconds,
+    });
+    let path = out.join("gap_summary.json");
+    crate::table::atomic_write(&path, |f| {
+        use std::io::Write;
+        f.write_all(
+            serde_json::to_string_pretty(&summary)
+                .expect("json")
+                .as_bytes(),
+        )
+        .map_err(|source| crate::table::TableError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    })?;
+    println!("{}: {}", d.verdict.name(), d.text);
+    println!(
+        "{:.1} s ({} twin replicas, {:.1} s; {} trial processings) → {}",
+        d.seconds,
+        d.replicas,
+        d.twin_seconds,
+        d.fits,
+        out.display()
+    );
+    Ok(d)
+}
+
+fn strs<'a>(it: impl Iterator<Item = &'a str>) -> Column {
+    Column::Str(it.map(str::to_string).collect())
+}
+
+/// The four G4 tables.
+pub fn tables(d: &ArmDiagnosis) -> Vec<Table> {
+    let mut map = Table::new("gap_map");
+    let m = &d.map;
+    map.push("trial", strs(m.iter().map(|r| r.trial.as_str())))
+        .push("channel", strs(m.iter().map(|r| r.channel)))
+        .push("component", strs(m.iter().map(|r| r.component.as_str())))
+        .push("phase", strs(m.iter().map(|r| r.phase.as_str())))
+        .push("band", strs(m.iter().map(|r| r.band)))
+        .push("unit", strs(m.iter().map(|r| r.unit)))
+        .push("value", Column::F64(m.iter().map(|r| r.value).collect()))
+        .push(
+            "twin_mean",
+            Column::F64(m.iter().map(|r| r.twin_mean).collect()),
+        )
+        .push(
+            "twin_sd",
+            Column::F64(m.iter().map(|r| r.twin_sd).collect()),
+        )
+        .push("z", Column::F64(m.iter().map(|r| r.z).collect()))
+        .push(
+            "value_after",
+            Column::F64(d.map_after.iter().map(|r| r.value).collect()),
+        )
+        .push(
+            "z_after",
+            Column::F64(d.map_after.iter().map(|r| r.z).collect()),
+        );
+    let mut rows = Vec::new();
+    for (rank, e) in d.effects.iter().enumerate() {
+        for p in &e.estimates {
+            rows.push((rank + 1, e, p));
+        }
+    }
+    let f = |g: &dyn Fn(
+        &(
+            usize,
+            &crate::gap::diagnose::EffectResult,
+            &crate::gap::diagnose::Estimate,
+        ),
+    ) -> f64| { Column::F64(rows.iter().map(g).collect()) };
+    let yn = |b: bool| if b { "yes" } else { "no" };
+    let mut eff = Table::new("gap_effects");
+    eff.push(
+        "rank",
+        Column::I64(rows.iter().map(|r| r.0 as i64).collect()),
+    )
+    .push("effect", strs(rows.iter().map(|r| r.1.name.as_str())))
+    .push("acts", strs(rows.iter().map(|r| r.1.acts.as_str())))
+    .push(
+        "parameter",
+        strs(rows.iter().map(|r| r.2.param.name.as_str())),
+    )
+    .push("unit", strs(rows.iter().map(|r| r.2.param.unit)))
+    .push("estimate", f(&|r| r.2.value))
+    .push("linear_estimate", f(&|r| r.2.linear))
+    .push("sd", f(&|r| r.2.sd))
+    .push("bias_bound", f(&|r| r.2.bias_bound))
+    .push("ci90_low", f(&|r| r.2.ci90.0))
+    .push("ci90_high", f(&|r| r.2.ci90.1))
+    .push("prior_sd", f(&|r| r.2.param.prior_sd))
+    .push("bound_low", f(&|r| r.2.param.bounds.0))
+    .push("bound_high", f(&|r| r.2.param.bounds.1))
+    .push(
+        "literature",
+        strs(rows.iter().map(|r| r.2.param.literature)),
+    )
+    .push("delta_heldout", f(&|r| r.1.delta_heldout))
+    .push("null_mean", f(&|r| r.1.null_mean))
+    .push("null_sd", f(&|r| r.1.null_sd))
+    .push("z_heldout", f(&|r| r.1.z_heldout))
+    .push("closed_fraction", f(&|r| r.1.closed_fraction))
+    .push("accepted", strs(rows.iter().map(|r| yn(r.1.accepted))))
+    .push("selected", strs(rows.iter().map(|r| yn(r.1.selected))))
+    .push("refit", strs(rows.iter().map(|r| yn(r.1.refit))))
+    .push("verdict", strs(rows.iter().map(|_| d.verdict.name())));
+    let s = &d.shrinkage;
+    let mut sh = Table::new("gap_shrinkage");
+    sh.push("unit", strs(s.iter().map(|r| r.unit.as_str())))
+        .push("component", strs(s.iter().map(|r| r.component.as_str())))
+        .push("value_unit", strs(s.iter().map(|r| r.unit_of_value)))
+        .push("before", Column::F64(s.iter().map(|r| r.before).collect()))
+        .push("after", Column::F64(s.iter().map(|r| r.after).collect()))
+        .push("twin", Column::F64(s.iter().map(|r| r.twin).collect()));
+    let c = &d.confounds;
+    let mut cf = Table::new("gap_confounds");
+    cf.push("effect_a", strs(c.iter().map(|r| r.a.as_str())))
+        .push("effect_b", strs(c.iter().map(|r| r.b.as_str())))
+        .push("cosine", Column::F64(c.iter().map(|r| r.cosine).collect()))
+        .push("confounded", strs(c.iter().map(|r| yn(r.confounded))))
+        .push(
+            "separate_by",
+            strs(c.iter().map(|r| r.separate_by.as_str())),
+        );
+    vec![map, eff, sh, cf]
+}
