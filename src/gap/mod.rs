@@ -29,6 +29,7 @@
 //!
 //! No file is read or written here: `biodyn gap` (the CLI) owns the I/O.
 
+pub mod bench;
 pub mod channels;
 pub mod correct;
 pub mod diagnose;
