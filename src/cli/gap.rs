@@ -19,9 +19,15 @@ use crate::table::{Column, Table};
 
 /// Arguments of `biodyn gap`.
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct GapArgs {
+    /// `bench`: the withheld-effect benchmark (a session folder named `bench` is
+    /// given as `./bench`).
+    #[command(subcommand)]
+    pub command: Option<super::gap_bench::GapCommand>,
     /// Session folder holding `session.toml`.
-    pub session: PathBuf,
+    #[arg(required = true)]
+    pub session: Option<PathBuf>,
     /// Output folder (default `SESSION/biodyn-out/gap`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -38,13 +44,19 @@ pub struct GapArgs {
 }
 
 pub fn run(args: &GapArgs) -> Result<ExitCode> {
+    if let Some(super::gap_bench::GapCommand::Bench(b)) = &args.command {
+        return super::gap_bench::run(b);
+    }
+    let Some(session_dir) = &args.session else {
+        bail!("biodyn gap: a session folder (or `bench`) is required");
+    };
     if args.replicas < 4 {
         bail!(
             "--replicas must be at least 4 (half weigh, half give the null), got {}",
             args.replicas
         );
     }
-    let p = plan(&args.session, None)?;
+    let p = plan(session_dir, None)?;
     if let Some(t) = p.trials.iter().find(|t| t.forces.is_some()) {
         bail!(
             "trial {}: loads from an OpenSim GRF file are not supported by `biodyn gap` yet (only the recording's force plates)",
@@ -123,7 +135,7 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
     let html = crate::report::gap::page(
         &d,
         &crate::report::gap::ReportInfo {
-            session: args.session.display().to_string(),
+            session: session_dir.display().to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
         },
     )?;

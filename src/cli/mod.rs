@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 mod arm;
 mod gap;
+mod gap_bench;
 mod id;
 mod identify;
 mod ik;

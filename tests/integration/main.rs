@@ -9,6 +9,7 @@ mod cgm;
 mod consistency;
 mod dynamics_fast;
 mod gap;
+mod gap_bench;
 mod gap_report;
 mod golden_mujoco;
 mod golden_pinocchio;
