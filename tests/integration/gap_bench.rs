@@ -240,3 +240,56 @@ fn bench_smoke_subset_scores_its_gross_targets() {
     let j = serde_json::to_value(scored[0].truth).unwrap();
     assert_eq!(j["schema"], "biodyn.gap_bench.truth/1");
 }
+
+/// `biodyn gap bench` writes the three tables (CSV + Parquet), the page, the limits
+/// and one `truth.json` per case; `biodyn gap bench --cases 0` is a clear error.
+#[test]
+fn bench_cli_writes_the_tables_and_the_truths() {
+    let out = std::env::temp_dir().join(format!("biodyn-gap-bench-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_biodyn"))
+        .args([
+            "gap",
+            "bench",
+            "--cases",
+            "1",
+            "--replicas",
+            "8",
+            "--jobs",
+            "1",
+            "--no-oracle",
+            "--real-data",
+        ])
+        .arg(&real)
+        .arg("--out")
+        .arg(&out)
+        .env("BIODYN_NO_PROGRESS", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for t in ["bench_cases", "bench_scores", "bench_confusion"] {
+        for ext in ["csv", "parquet"] {
+            assert!(out.join(format!("{t}.{ext}")).is_file(), "{t}.{ext}");
+        }
+    }
+    assert!(out.join("report.html").is_file() && out.join("limits.json").is_file());
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("cases/case_000/truth.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(truth["kind"], "single", "{truth}");
+    let cases = std::fs::read_to_string(out.join("bench_cases.csv")).unwrap();
+    assert_eq!(cases.lines().count(), 2, "{cases}");
+    assert!(
+        cases.lines().nth(1).unwrap().contains(",scored,"),
+        "{cases}"
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_biodyn"))
+        .args(["gap", "bench", "--cases", "0"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--cases must be at least 1"));
+    let _ = std::fs::remove_dir_all(&out);
+}
