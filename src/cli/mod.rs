@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod arm;
 mod gap;
 pub mod gap_arm;
+mod gap_bench;
 mod id;
 mod identify;
 mod ik;
