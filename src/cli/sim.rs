@@ -334,7 +334,11 @@ fn support_table(built: &Built, id: &TrialId, tr: &Trajectory) -> Table {
         for (i, ct) in cs.iter().enumerate() {
             let p = tr.contact_point[k][i];
             let f = &tr.contact[k][i];
-            pts.push(nalgebra::Vector2::new(p.x, p.y));
+            // The base of support is the hull of the points that touch the floor
+            // (seed 003 §2.4): a lifted point does not widen it.
+            if f.normal > 0.0 && matches!(ct.kind, ContactKind::Floor { .. }) {
+                pts.push(nalgebra::Vector2::new(p.x, p.y));
+            }
             normals.push(f.normal);
             if let ContactKind::Floor { friction, .. } = ct.kind {
                 if f.normal > 0.0 {

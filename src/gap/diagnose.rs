@@ -747,7 +747,8 @@ pub fn diagnose(session: &GapSession, opts: &DiagnosisOptions) -> Result<Diagnos
                     .clone()
             };
             let mut best: (Vec<usize>, usize, f64) = (selected.clone(), np(&selected), base_dh);
-            let n = pool.len();
+            // The pool is the selection plus a few leading effects; 2ⁿ subsets.
+            let n = pool.len().min(16);
             for mask in 1u32..(1 << n) {
                 let set: Vec<usize> = (0..n)
                     .filter(|i| mask & (1 << i) != 0)

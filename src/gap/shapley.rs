@@ -199,10 +199,10 @@ mod tests {
         assert!(!exact);
         let total: f64 = phi.iter().sum();
         assert!((total - 14.0).abs() < 1e-9, "efficiency {total}");
-        // Each antithetic pair gives player 0 or 1 the full 10 in one order and, half
-        // the time, in the other: the mean is 5 ± a few %.
+        // Each antithetic pair gives the full 10 to player 0 in one order and to
+        // player 1 in the reverse: the sampled shares are exactly 5 each.
         assert!(
-            (phi[0] - 5.0).abs() < 0.8 && (phi[1] - 5.0).abs() < 0.8,
+            (phi[0] - 5.0).abs() < 1e-9 && (phi[1] - 5.0).abs() < 1e-9,
             "{phi:?}"
         );
         assert!((phi[2] - 4.0).abs() < 1e-9);

@@ -58,8 +58,13 @@ impl ActivationBounds {
     /// One explicit step of length `dt` (s) from `u` toward `target`: the rate
     /// `(target − u)/dt` clamped to eq. 20's bounds.
     pub fn step(&self, u: f64, target: f64, dt: f64) -> f64 {
+        // An activation stays in [0, 1] (above T_d/(T_d − T_a) the bounds would cross).
+        let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
+        if !(dt > 0.0) || target.is_nan() {
+            return u;
+        }
         let (lo, hi) = self.rate_bounds(u);
-        u + dt * ((target - u) / dt).clamp(lo, hi)
+        u + dt * ((target - u) / dt).clamp(lo.min(hi), hi)
     }
 }
 

@@ -130,6 +130,10 @@ fn ctx<'a>(ud: *mut c_void) -> &'a mut Ctx<'a> {
 }
 
 fn slice<'a>(p: *mut Number, n: Index) -> &'a mut [Number] {
+    if n <= 0 || p.is_null() {
+        // An empty array may come as NULL, which `from_raw_parts_mut` does not allow.
+        return &mut [];
+    }
     // SAFETY: IPOPT passes arrays of the announced lengths.
     unsafe { std::slice::from_raw_parts_mut(p, n as usize) }
 }
@@ -185,6 +189,9 @@ extern "C" fn eval_jac_g(
 ) -> Bool {
     let c = ctx(ud);
     if values.is_null() {
+        if nele <= 0 || rows.is_null() || cols.is_null() {
+            return 1;
+        }
         // SAFETY: IPOPT passes index arrays of length `nele` when asking for the pattern.
         let (r, k) = unsafe {
             (

@@ -82,6 +82,13 @@ pub struct Solution {
 pub fn violation(g: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
     g.iter()
         .zip(lo.iter().zip(hi))
-        .map(|(v, (l, h))| (l - v).max(v - h).max(0.0))
+        // A NaN constraint is an infinite violation (`f64::max` would drop it).
+        .map(|(v, (l, h))| {
+            if v.is_finite() {
+                (l - v).max(v - h).max(0.0)
+            } else {
+                f64::INFINITY
+            }
+        })
         .fold(0.0, f64::max)
 }
