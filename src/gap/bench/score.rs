@@ -511,7 +511,8 @@ pub fn aggregate(cases: &[Scored]) -> Vec<ScoreRow> {
             e.1 = e.1.max(t.magnitude);
         }
     }
-    let mut limits: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    // Per effect: (magnitude, top-1 fraction, cases) of each level.
+    let mut levels: BTreeMap<String, Vec<(f64, f64, usize)>> = BTreeMap::new();
     for ((effect, level), (v, mag)) in &by {
         let f = fraction(v.iter().copied());
         rows.push(row(
@@ -520,14 +521,26 @@ pub fn aggregate(cases: &[Scored]) -> Vec<ScoreRow> {
             f,
             Target::None,
         ));
-        let e = limits.entry(effect.clone()).or_insert((f64::NAN, 0));
-        e.1 += v.len();
-        if f.0 >= 0.9 && (e.0.is_nan() || *mag < e.0) {
-            e.0 = *mag;
-        }
+        levels
+            .entry(effect.clone())
+            .or_default()
+            .push((*mag, f.0, v.len()));
     }
-    for (effect, (mag, n)) in limits {
-        rows.push(row("detection_limit", &effect, (mag, n), Target::None));
+    for (effect, mut ls) in levels {
+        // The detection limit is the smallest magnitude from which every larger level
+        // is found too (≥ 90 % top-1): a lucky small level under a failing larger one
+        // is no limit.
+        ls.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let n = ls.iter().map(|l| l.2).sum();
+        let mut limit = f64::NAN;
+        for &(mag, f, _) in ls.iter().rev() {
+            if f >= 0.9 {
+                limit = mag;
+            } else {
+                break;
+            }
+        }
+        rows.push(row("detection_limit", &effect, (limit, n), Target::None));
     }
     rows
 }

@@ -10,7 +10,8 @@
 //! * [`ActuatorSet`] — a model's actuators, two opposing ones per actuated coordinate
 //!   (the seed: "2 motors actuate 1 DoF"), evaluated at the kinematics in `Data` for an
 //!   activation vector `α` (one entry per actuator, order of [`ActuatorSet::names`]).
-//!   [`ActuatorSet::passenger40`] is the seed's layout on `passenger40`: MTGs on the
+//!   [`ActuatorSet::passenger40`] is a layout after the seed's on `passenger40` (the seed
+//!   has 8 MTGs and 29 line muscles per arm; docs/methods/sim.md): MTGs on the
 //!   legs, trunk and neck, motors on the shoulders, forearm rotation, wrists and the
 //!   free elbow, two line muscles (flexor, extensor) on the holding elbow.
 //!

@@ -1,4 +1,4 @@
-//! IPOPT (≥ 3.11) through its C interface `IpStdCInterface.h`, linked from the
+//! IPOPT (tested with 3.11.9 only) through its C interface `IpStdCInterface.h`, linked from the
 //! system library (`-lipopt`; Debian `coinor-libipopt-dev`). The declarations below
 //! are the seven functions and five callback types biodyn uses; [`solve`] is the safe
 //! wrapper. The Hessian is IPOPT's limited-memory quasi-Newton approximation.

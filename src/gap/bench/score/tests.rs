@@ -241,3 +241,36 @@ fn aggregation_finds_the_detection_limit_and_checks_the_targets() {
     // No out-of-library case: no verdict on that target.
     assert_eq!(get("ool_unexplained", "out_of_library").met, None);
 }
+
+#[test]
+fn a_lucky_small_level_under_a_failing_larger_one_is_no_detection_limit() {
+    // Below: found; near: missed; above: found → the limit is the above magnitude.
+    let truths: Vec<Truth> = [(0.5, Level::Below), (1.0, Level::Near), (2.5, Level::Above)]
+        .into_iter()
+        .map(|(dt, level)| truth(CaseKind::Single, vec![lag(dt, level)]))
+        .collect();
+    let outcomes: Vec<Outcome> = [true, false, true]
+        .into_iter()
+        .zip([0.5, 1.0, 2.5])
+        .map(|(hit, dt)| {
+            let name = if hit { "time_offset:FP2" } else { "gain:FP2" };
+            outcome(Verdict::Explained, vec![ranked(name, dt, 0.5)])
+        })
+        .collect();
+    let scores: Vec<CaseScore> = truths
+        .iter()
+        .zip(&outcomes)
+        .map(|(t, o)| score_case(t, o))
+        .collect();
+    let scored: Vec<Scored> = truths
+        .iter()
+        .zip(&scores)
+        .map(|(truth, score)| Scored { truth, score })
+        .collect();
+    let rows = aggregate(&scored);
+    let lim = rows
+        .iter()
+        .find(|r| r.metric == "detection_limit" && r.scope == "time_offset:FP2")
+        .unwrap();
+    assert_eq!((lim.value, lim.n), (2.5, 3));
+}
