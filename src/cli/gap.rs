@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::gap::diagnose::Diagnosis;
+use crate::gap::diagnose::{Confound, Diagnosis, EffectResult, Shrinkage};
 use crate::gap::{DiagnosisOptions, GapContext, GapSession, diagnose};
 use crate::io::read_trial;
 use crate::pipeline::runner::{plan, session_calibration};
@@ -175,7 +175,7 @@ pub fn run(args: &GapArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn strs<'a>(it: impl Iterator<Item = &'a str>) -> Column {
+pub(super) fn strs<'a>(it: impl Iterator<Item = &'a str>) -> Column {
     Column::Str(it.map(str::to_string).collect())
 }
 
@@ -204,9 +204,21 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
             Column::F64(d.map.iter().map(|r| r.twin_sd).collect()),
         )
         .push("z", Column::F64(d.map.iter().map(|r| r.z).collect()));
+    let [eff, sh, cf] = result_tables(&d.effects, d.verdict.name(), &d.shrinkage, &d.confounds);
+    vec![map, eff, sh, cf]
+}
+
+/// `gap_effects` (one row per ranked effect and parameter), `gap_shrinkage` and
+/// `gap_confounds` of a diagnosis — the same schema for a session and an IMU arm study.
+pub(super) fn result_tables(
+    effects: &[EffectResult],
+    verdict: &str,
+    shrinkage: &[Shrinkage],
+    confounds: &[Confound],
+) -> [Table; 3] {
     // One row per effect and parameter, ranked.
     let mut rows = Vec::new();
-    for (rank, e) in d.effects.iter().enumerate() {
+    for (rank, e) in effects.iter().enumerate() {
         for p in &e.estimates {
             rows.push((rank + 1, e, p));
         }
@@ -296,8 +308,8 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
         "refit",
         strs(rows.iter().map(|r| if r.1.refit { "yes" } else { "no" })),
     )
-    .push("verdict", strs(rows.iter().map(|_| d.verdict.name())));
-    let s = &d.shrinkage;
+    .push("verdict", strs(rows.iter().map(|_| verdict)));
+    let s = shrinkage;
     let mut sh = Table::new("gap_shrinkage");
     sh.push("unit", strs(s.iter().map(|r| r.unit.as_str())))
         .push("component", strs(s.iter().map(|r| r.component.as_str())))
@@ -309,7 +321,7 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
             "delta_marker_rms_mm",
             Column::F64(s.iter().map(|r| r.delta_marker_rms_mm).collect()),
         );
-    let c = &d.confounds;
+    let c = confounds;
     let mut cf = Table::new("gap_confounds");
     cf.push("effect_a", strs(c.iter().map(|r| r.a.as_str())))
         .push("effect_b", strs(c.iter().map(|r| r.b.as_str())))
@@ -322,5 +334,5 @@ pub fn tables(d: &Diagnosis) -> Vec<Table> {
             "separate_by",
             strs(c.iter().map(|r| r.separate_by.as_str())),
         );
-    vec![map, eff, sh, cf]
+    [eff, sh, cf]
 }

@@ -8,6 +8,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+use super::gap::strs;
 use crate::gap::imu::{
     ArmDiagnosis, ArmFit, ArmFitter, ArmGapTrial, ImuDiagnosisOptions, SensorSeries, diagnose_arm,
 };
@@ -154,10 +155,6 @@ pub fn run_study(
     Ok(d)
 }
 
-fn strs<'a>(it: impl Iterator<Item = &'a str>) -> Column {
-    Column::Str(it.map(str::to_string).collect())
-}
-
 /// The four G4 tables.
 pub fn tables(d: &ArmDiagnosis) -> Vec<Table> {
     let mut map = Table::new("gap_map");
@@ -186,71 +183,7 @@ pub fn tables(d: &ArmDiagnosis) -> Vec<Table> {
             "z_after",
             Column::F64(d.map_after.iter().map(|r| r.z).collect()),
         );
-    let mut rows = Vec::new();
-    for (rank, e) in d.effects.iter().enumerate() {
-        for p in &e.estimates {
-            rows.push((rank + 1, e, p));
-        }
-    }
-    let f = |g: &dyn Fn(
-        &(
-            usize,
-            &crate::gap::diagnose::EffectResult,
-            &crate::gap::diagnose::Estimate,
-        ),
-    ) -> f64| { Column::F64(rows.iter().map(g).collect()) };
-    let yn = |b: bool| if b { "yes" } else { "no" };
-    let mut eff = Table::new("gap_effects");
-    eff.push(
-        "rank",
-        Column::I64(rows.iter().map(|r| r.0 as i64).collect()),
-    )
-    .push("effect", strs(rows.iter().map(|r| r.1.name.as_str())))
-    .push("acts", strs(rows.iter().map(|r| r.1.acts.as_str())))
-    .push(
-        "parameter",
-        strs(rows.iter().map(|r| r.2.param.name.as_str())),
-    )
-    .push("unit", strs(rows.iter().map(|r| r.2.param.unit)))
-    .push("estimate", f(&|r| r.2.value))
-    .push("linear_estimate", f(&|r| r.2.linear))
-    .push("sd", f(&|r| r.2.sd))
-    .push("bias_bound", f(&|r| r.2.bias_bound))
-    .push("ci90_low", f(&|r| r.2.ci90.0))
-    .push("ci90_high", f(&|r| r.2.ci90.1))
-    .push("prior_sd", f(&|r| r.2.param.prior_sd))
-    .push("bound_low", f(&|r| r.2.param.bounds.0))
-    .push("bound_high", f(&|r| r.2.param.bounds.1))
-    .push(
-        "literature",
-        strs(rows.iter().map(|r| r.2.param.literature)),
-    )
-    .push("delta_heldout", f(&|r| r.1.delta_heldout))
-    .push("null_mean", f(&|r| r.1.null_mean))
-    .push("null_sd", f(&|r| r.1.null_sd))
-    .push("z_heldout", f(&|r| r.1.z_heldout))
-    .push("closed_fraction", f(&|r| r.1.closed_fraction))
-    .push("accepted", strs(rows.iter().map(|r| yn(r.1.accepted))))
-    .push("selected", strs(rows.iter().map(|r| yn(r.1.selected))))
-    .push("refit", strs(rows.iter().map(|r| yn(r.1.refit))))
-    .push("verdict", strs(rows.iter().map(|_| d.verdict.name())));
-    let s = &d.shrinkage;
-    let mut sh = Table::new("gap_shrinkage");
-    sh.push("unit", strs(s.iter().map(|r| r.unit.as_str())))
-        .push("component", strs(s.iter().map(|r| r.component.as_str())))
-        .push("value_unit", strs(s.iter().map(|r| r.unit_of_value)))
-        .push("before", Column::F64(s.iter().map(|r| r.before).collect()))
-        .push("after", Column::F64(s.iter().map(|r| r.after).collect()))
-        .push("twin", Column::F64(s.iter().map(|r| r.twin).collect()));
-    let c = &d.confounds;
-    let mut cf = Table::new("gap_confounds");
-    cf.push("effect_a", strs(c.iter().map(|r| r.a.as_str())))
-        .push("effect_b", strs(c.iter().map(|r| r.b.as_str())))
-        .push("cosine", Column::F64(c.iter().map(|r| r.cosine).collect()))
-        .push("confounded", strs(c.iter().map(|r| yn(r.confounded))))
-        .push(
-            "separate_by",
-            strs(c.iter().map(|r| r.separate_by.as_str())),
-        );
+    let [eff, sh, cf] =
+        super::gap::result_tables(&d.effects, d.verdict.name(), &d.shrinkage, &d.confounds);
     vec![map, eff, sh, cf]
 }
