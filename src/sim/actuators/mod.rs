@@ -200,8 +200,7 @@ impl ActuatorSet {
         let n = self.coord.len();
         for (i, m) in self.muscles.iter().enumerate() {
             let s = m.state(model, data);
-            let (cc, pe) = m.params.force(alpha[n + i], s.length, s.speed);
-            m.apply(model, data, alpha[n + i], ext);
+            let (cc, pe) = m.apply_state(model, &s, alpha[n + i], ext);
             out[n + i] = ActuatorOutput {
                 active: cc,
                 passive: pe,

@@ -143,7 +143,19 @@ impl LineMuscle {
         alpha: f64,
         ext: &mut Vec<ExternalWrench>,
     ) -> f64 {
-        let s = self.state(model, data);
+        let (cc, pe) = self.apply_state(model, &self.state(model, data), alpha, ext);
+        (cc + pe).max(0.0)
+    }
+
+    /// [`Self::apply`] at an already computed state `s`; returns the contractile and
+    /// passive forces `(f_CE, f_PE)` (N).
+    pub fn apply_state(
+        &self,
+        model: &Model,
+        s: &MuscleState,
+        alpha: f64,
+        ext: &mut Vec<ExternalWrench>,
+    ) -> (f64, f64) {
         let (cc, pe) = self.params.force(alpha, s.length, s.speed);
         let f = (cc + pe).max(0.0);
         let fu = s.direction * f;
@@ -155,7 +167,7 @@ impl LineMuscle {
             body: model.frames()[self.insertion].body,
             wrench_world: Force::at_point(-fu, &s.insertion, Vector3::zeros()),
         });
-        f
+        (cc, pe)
     }
 }
 
