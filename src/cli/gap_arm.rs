@@ -8,7 +8,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::gap::strs;
+use super::gap_tables::{result_tables, strs};
 use crate::gap::imu::{
     ArmDiagnosis, ArmFit, ArmFitter, ArmGapTrial, ImuDiagnosisOptions, SensorSeries, diagnose_arm,
 };
@@ -183,7 +183,6 @@ pub fn tables(d: &ArmDiagnosis) -> Vec<Table> {
             "z_after",
             Column::F64(d.map_after.iter().map(|r| r.z).collect()),
         );
-    let [eff, sh, cf] =
-        super::gap::result_tables(&d.effects, d.verdict.name(), &d.shrinkage, &d.confounds);
+    let [eff, sh, cf] = result_tables(&d.effects, d.verdict.name(), &d.shrinkage, &d.confounds);
     vec![map, eff, sh, cf]
 }

@@ -12,6 +12,7 @@ mod arm;
 mod gap;
 pub mod gap_arm;
 mod gap_bench;
+mod gap_tables;
 mod id;
 mod identify;
 mod ik;
